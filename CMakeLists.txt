@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(cad2sg VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CAD2SG_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(CAD2SG_BUILD_TESTS "Build the test suite" ON)
+option(CAD2SG_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(CAD2SG_FUZZ "Build libFuzzer entry points (needs clang)" OFF)
+
+include(cmake/Cad2sgHelpers.cmake)
+include(cmake/Dependencies.cmake)
+
+if(CAD2SG_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+# One-way dependency direction: cli -> render, converters, importers, samples -> graph.
+add_subdirectory(graph)
+add_subdirectory(importers)
+add_subdirectory(converters)
+add_subdirectory(samples)
+add_subdirectory(render)
+add_subdirectory(cli)
+if(CAD2SG_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(CAD2SG_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

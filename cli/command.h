@@ -1,0 +1,54 @@
+#pragma once
+// The CLI's command registry. Each cmd_*.cpp registers one subcommand with a static
+// `const bool registered = register_command(...)`; main() builds the CLI11 app from them.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <string>
+
+#include "cad2sg/graph/progress.h"
+#include "cad2sg/graph/scene.h"
+
+namespace cad2sg::cli {
+
+/// Adds options to `cmd` and returns the function that runs the command (its exit code).
+using CommandSetup = std::function<std::function<int()>(CLI::App& cmd)>;
+
+struct CommandInfo {
+    std::string name;
+    std::string description;
+    CommandSetup setup;
+};
+
+bool register_command(std::string name, std::string description, CommandSetup setup);
+std::vector<CommandInfo>& commands();
+
+/// The scene summary used by `info` and the main job (keys: nodes, parts, meshes,
+/// triangles, max_depth, bounds{min,max}, ...).
+nlohmann::json stats_json(const SceneStats& st);
+
+/// A progress printer for stderr: prints only when stderr is a terminal and the work has
+/// taken longer than a moment; thread-safe.
+ProgressFn make_progress(bool enabled);
+
+/// Writes `j` to `path` atomically (pretty-printed); "-" writes to stdout.
+void write_json(const std::string& path, const nlohmann::json& j);
+
+}  // namespace cad2sg::cli
+
+namespace cad2sg {
+struct ImportOptions;
+struct ImportReport;
+}  // namespace cad2sg
+
+namespace cad2sg::cli {
+/// Adds the import options (--deflection, --angular, --relative, --strict, --obj-groups,
+/// --threads) to a command. `opt` must outlive parsing.
+void add_import_options(CLI::App& cmd, ImportOptions& opt);
+/// Resolves option defaults after parsing (relative/absolute deflection).
+void finish_import_options(ImportOptions& opt, const CLI::App& cmd);
+/// Logs an import's warnings (grouped) at warning level.
+void log_import_warnings(const ImportReport& r);
+nlohmann::json import_report_json(const ImportReport& r);
+}  // namespace cad2sg::cli

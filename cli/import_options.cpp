@@ -1,0 +1,55 @@
+#include <spdlog/spdlog.h>
+
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/importers/importer.h"
+#include "command.h"
+
+namespace cad2sg::cli {
+
+void add_import_options(CLI::App& cmd, ImportOptions& opt) {
+    cmd.add_option("--deflection", opt.linear_deflection,
+                   "Linear tessellation deflection: absolute in model units, or with --relative a "
+                   "fraction of each part's size (default: relative 0.001)")
+        ->check(CLI::PositiveNumber);
+    cmd.add_option("--angular", opt.angular_deflection_deg,
+                   "Angular tessellation deflection in degrees")
+        ->default_val(20.0)
+        ->check(CLI::Range(0.1, 90.0));
+    cmd.add_flag("--relative", opt.relative, "Deflection is relative to each part's bounding-box diagonal");
+    cmd.add_flag("--strict", opt.strict, "Fail on recoverable problems (warnings)");
+    cmd.add_flag("--obj-groups", opt.obj_groups, "OBJ: one part per 'g' group instead of per 'o'");
+    cmd.add_option("--threads", opt.threads, "Worker threads (default: all cores)");
+}
+
+void finish_import_options(ImportOptions& opt, const CLI::App& cmd) {
+    const bool rel_flag = cmd.count("--relative") > 0;
+    if (opt.linear_deflection <= 0.0) {
+        opt.linear_deflection = 0.001;
+        opt.relative = true;
+    } else {
+        opt.relative = rel_flag;
+        if (opt.relative && opt.linear_deflection >= 1.0)
+            throw UsageError("--relative deflection must be a fraction below 1 (e.g. 0.001)");
+    }
+}
+
+void log_import_warnings(const ImportReport& r) {
+    const size_t shown = std::min<size_t>(r.warnings.size(), 10);
+    for (size_t i = 0; i < shown; ++i) spdlog::warn("{}", r.warnings[i]);
+    if (r.warnings.size() > shown)
+        spdlog::warn("... and {} more warning(s)", r.warnings.size() - shown);
+}
+
+nlohmann::json import_report_json(const ImportReport& r) {
+    nlohmann::json j;
+    j["format"] = r.format;
+    j["unit"] = r.unit;
+    j["unit_to_metre"] = r.unit_to_metre;
+    j["warnings"] = r.warnings;
+    j["counts"] = r.counts;
+    j["read_seconds"] = r.read_seconds;
+    j["tessellate_seconds"] = r.tessellate_seconds;
+    return j;
+}
+
+}  // namespace cad2sg::cli

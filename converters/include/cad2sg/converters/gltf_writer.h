@@ -1,0 +1,37 @@
+#pragma once
+/// glTF 2.0 output (.glb binary, or .gltf with an embedded buffer), optional Draco.
+#include <filesystem>
+#include <string>
+
+#include "cad2sg/graph/scene.h"
+
+namespace cad2sg {
+
+struct GltfWriteOptions {
+    bool draco = false;          ///< KHR_draco_mesh_compression (Blender/F3D on Debian cannot read it)
+    int draco_speed = 3;         ///< Draco encoder speed 0 (best) .. 10 (fastest)
+    int quant_position = 14;     ///< quantization bits
+    int quant_normal = 10;
+    int quant_texcoord = 12;
+    int quant_color = 8;
+    std::string generator = "cad2sg";
+};
+
+struct GltfWriteReport {
+    size_t bytes = 0;            ///< size of the written file
+    double seconds = 0.0;
+    size_t gltf_meshes = 0;
+    size_t gltf_nodes = 0;
+    size_t accessors = 0;
+    /// With Draco: distance of decoded vertex positions from the originals, in metres.
+    double draco_max_error = 0.0;
+    double draco_rms_error = 0.0;
+};
+
+/// Writes `scene` to `out` (.glb or .gltf by extension) atomically: a temporary file is
+/// renamed onto `out` only on success. One glTF mesh per unique Scene mesh (and material
+/// override), shared by all nodes that instance it. Throws OutputError.
+GltfWriteReport write_gltf(const Scene& scene, const std::filesystem::path& out,
+                           const GltfWriteOptions& opt = {});
+
+}  // namespace cad2sg

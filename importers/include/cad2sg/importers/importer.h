@@ -1,0 +1,75 @@
+#pragma once
+/// Importers read a file into a Scene (in metres). One interface; the registry picks the
+/// importer by content first, then by extension.
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "cad2sg/graph/progress.h"
+#include "cad2sg/graph/scene.h"
+
+namespace cad2sg {
+
+/// Options shared by all importers; each uses what applies to it.
+struct ImportOptions {
+    /// Linear deflection of the B-rep tessellation. With `relative` it is a fraction of each
+    /// part's bounding-box diagonal; otherwise an absolute distance in the file's model units.
+    /// 0 picks the default (relative 0.001).
+    double linear_deflection = 0.0;
+    bool relative = true;
+    /// Angular deflection in degrees.
+    double angular_deflection_deg = 20.0;
+    /// Tessellate unique shapes in parallel.
+    bool parallel = true;
+    /// Turn recoverable problems (warnings) into an InputError.
+    bool strict = false;
+    /// OBJ: one part per `g` group instead of per `o` object.
+    bool obj_groups = false;
+    /// Worker threads for parallel work (0 = hardware concurrency).
+    unsigned threads = 0;
+    ProgressFn progress;
+};
+
+/// What an import did: warnings (one line each, counted by kind), timings and counters.
+struct ImportReport {
+    std::vector<std::string> warnings;
+    std::map<std::string, int64_t> counts;  ///< e.g. "syntax_errors", "unresolved_references"
+    double read_seconds = 0.0;
+    double tessellate_seconds = 0.0;
+    double build_seconds = 0.0;
+    std::string format;                     ///< "STEP", "IGES", "OBJ", "glTF", ...
+    std::string unit;                       ///< the file's declared length unit, if known
+    double unit_to_metre = 1.0;
+
+    void warn(std::string line) { warnings.push_back(std::move(line)); }
+};
+
+class Importer {
+public:
+    virtual ~Importer() = default;
+    /// A short format name: "STEP", "IGES", "OBJ", "glTF".
+    [[nodiscard]] virtual std::string_view format() const = 0;
+    /// Lower-case file extensions with the dot: ".step", ".stp".
+    [[nodiscard]] virtual std::vector<std::string> extensions() const = 0;
+    /// True if the first bytes of a file (up to 4 KiB) look like this format.
+    [[nodiscard]] virtual bool sniff(std::string_view head) const = 0;
+    /// Reads `path`. Throws InputError if the file is this format but unusable, with a
+    /// message naming the file and what is wrong.
+    [[nodiscard]] virtual Scene read(const std::filesystem::path& path, const ImportOptions& opt,
+                                     ImportReport& report) const = 0;
+};
+
+/// All built-in importers.
+const std::vector<std::unique_ptr<Importer>>& importers();
+
+/// Reads `path` with the importer whose `sniff` accepts the file's head, or else the one
+/// claiming its extension. Checks first that the file exists, is a regular file and is not
+/// empty. Throws UnsupportedFormatError if no importer claims it, InputError if unusable.
+/// With `opt.strict`, warnings become an InputError.
+[[nodiscard]] Scene import_file(const std::filesystem::path& path, const ImportOptions& opt,
+                                ImportReport& report);
+
+}  // namespace cad2sg
