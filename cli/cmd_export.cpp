@@ -53,10 +53,6 @@ std::function<int()> setup_main_job(CLI::App& app) {
         if (out.empty()) out = std::filesystem::path(a->file).replace_extension(".glb");
         if (std::filesystem::weakly_canonical(out) == std::filesystem::weakly_canonical(a->file))
             throw UsageError("output " + out.string() + " would overwrite the input");
-        if (out.has_parent_path()) {
-            std::error_code ec;
-            std::filesystem::create_directories(out.parent_path(), ec);
-        }
         a->opt.progress = make_progress(true);
 
         const auto t0 = std::chrono::steady_clock::now();
@@ -66,6 +62,10 @@ std::function<int()> setup_main_job(CLI::App& app) {
         const SceneStats st = compute_stats(s);
         if (st.parts == 0 || st.triangles == 0)
             throw InputError(a->file, "no geometry to write (0 triangulated parts)");
+        if (out.has_parent_path()) {
+            std::error_code ec;
+            std::filesystem::create_directories(out.parent_path(), ec);
+        }
         const GltfWriteReport w = write_gltf(s, out, a->gltf);
         const double total =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
