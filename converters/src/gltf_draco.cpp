@@ -1,0 +1,142 @@
+// KHR_draco_mesh_compression encoding with Draco's core draco::Encoder / draco::Decoder
+// (never draco's GltfDecoder/GltfEncoder: they crash next to Debian's tinygltf, see
+// DEPENDENCIES.md traps 2 and 3).
+#include "gltf_draco.h"
+
+#include <draco/compression/decode.h>
+#include <draco/compression/encode.h>
+#include <draco/mesh/mesh.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+#include "cad2sg/graph/errors.h"
+
+namespace cad2sg::detail {
+namespace {
+
+int add_float_attribute(draco::Mesh& dm, draco::GeometryAttribute::Type type, int comps,
+                        const float* data, uint32_t n) {
+    draco::GeometryAttribute ga;
+    ga.Init(type, nullptr, static_cast<uint8_t>(comps), draco::DT_FLOAT32, false,
+            static_cast<int64_t>(sizeof(float)) * comps, 0);
+    const int id = dm.AddAttribute(ga, /*identity_mapping=*/true, n);
+    draco::PointAttribute* pa = dm.attribute(id);
+    for (uint32_t i = 0; i < n; ++i)
+        pa->SetAttributeValue(draco::AttributeValueIndex(i), data + size_t(i) * comps);
+    return static_cast<int>(pa->unique_id());
+}
+
+/// Nearest-point queries on a uniform hash grid of cell size `h`; the query radius that is
+/// guaranteed exact is `h` (3x3x3 cells), beyond it the search falls back to a linear scan.
+class PointGrid {
+public:
+    PointGrid(std::span<const glm::vec3> pts, double h) : pts_(pts), h_(h) {
+        cells_.reserve(pts.size());
+        for (uint32_t i = 0; i < pts.size(); ++i) cells_[key(cell(pts[i]))].push_back(i);
+    }
+    double nearest(const glm::vec3& q) const {
+        const glm::ivec3 c = cell(q);
+        double best = std::numeric_limits<double>::infinity();
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                    auto it = cells_.find(key(c + glm::ivec3(dx, dy, dz)));
+                    if (it == cells_.end()) continue;
+                    for (uint32_t i : it->second)
+                        best = std::min(best, glm::distance(glm::dvec3(q), glm::dvec3(pts_[i])));
+                }
+        if (best > h_)  // not provably nearest within the neighbourhood: scan everything
+            for (const glm::vec3& p : pts_)
+                best = std::min(best, glm::distance(glm::dvec3(q), glm::dvec3(p)));
+        return best;
+    }
+
+private:
+    glm::ivec3 cell(const glm::vec3& p) const {
+        return glm::ivec3(glm::floor(glm::dvec3(p) / h_));
+    }
+    static int64_t key(const glm::ivec3& c) {
+        return (int64_t(c.x) * 73856093) ^ (int64_t(c.y) * 19349663) ^ (int64_t(c.z) * 83492791);
+    }
+    std::span<const glm::vec3> pts_;
+    double h_;
+    std::unordered_map<int64_t, std::vector<uint32_t>> cells_;
+};
+
+}  // namespace
+
+DracoPrimitiveOutput draco_encode_primitive(const DracoPrimitiveInput& in,
+                                            const GltfWriteOptions& opt) {
+    const auto n = static_cast<uint32_t>(in.positions.size());
+    draco::Mesh dm;
+    dm.set_num_points(n);
+    DracoPrimitiveOutput out;
+    out.position_id = add_float_attribute(dm, draco::GeometryAttribute::POSITION, 3,
+                                          &in.positions[0].x, n);
+    if (in.normals.size() == n)
+        out.normal_id = add_float_attribute(dm, draco::GeometryAttribute::NORMAL, 3, &in.normals[0].x, n);
+    if (in.texcoords.size() == n)
+        out.texcoord_id =
+            add_float_attribute(dm, draco::GeometryAttribute::TEX_COORD, 2, &in.texcoords[0].x, n);
+    if (in.colors.size() == n)
+        out.color_id = add_float_attribute(dm, draco::GeometryAttribute::COLOR, 4, &in.colors[0].x, n);
+    const size_t nf = in.indices.size() / 3;
+    dm.SetNumFaces(nf);
+    for (size_t f = 0; f < nf; ++f)
+        dm.SetFace(draco::FaceIndex(static_cast<uint32_t>(f)),
+                   {draco::PointIndex(in.indices[3 * f]), draco::PointIndex(in.indices[3 * f + 1]),
+                    draco::PointIndex(in.indices[3 * f + 2])});
+
+    draco::Encoder enc;
+    enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, opt.quant_position);
+    enc.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, opt.quant_normal);
+    enc.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, opt.quant_texcoord);
+    enc.SetAttributeQuantization(draco::GeometryAttribute::COLOR, opt.quant_color);
+    enc.SetSpeedOptions(opt.draco_speed, opt.draco_speed);
+    draco::EncoderBuffer buf;
+    if (const draco::Status st = enc.EncodeMeshToBuffer(dm, &buf); !st.ok())
+        throw OutputError("Draco encoding failed: " + st.error_msg_string());
+    out.bytes.assign(buf.data(), buf.data() + buf.size());
+
+    // Decode again: the glTF accessors must describe what a decoder gets (Draco may drop
+    // degenerate faces), and the position error is measured on the real decoded data.
+    draco::DecoderBuffer db;
+    db.Init(buf.data(), buf.size());
+    draco::Decoder dec;
+    auto decoded = dec.DecodeMeshFromBuffer(&db);
+    if (!decoded.ok())
+        throw OutputError("Draco round trip failed: " + decoded.status().error_msg_string());
+    const std::unique_ptr<draco::Mesh> back = std::move(decoded).value();
+    const draco::PointAttribute* pa =
+        back->GetAttributeByUniqueId(static_cast<uint32_t>(out.position_id));
+    if (!pa) throw OutputError("Draco round trip lost the POSITION attribute");
+    out.decoded_points = back->num_points();
+    out.decoded_faces = back->num_faces();
+    out.decoded_positions.resize(out.decoded_points);
+    for (uint32_t i = 0; i < out.decoded_points; ++i)
+        pa->ConvertValue<float, 3>(pa->mapped_index(draco::PointIndex(i)), &out.decoded_positions[i].x);
+
+    // Grid cell = one quantization step (Draco quantizes on a cube of the largest extent).
+    Aabb box;
+    for (const glm::vec3& p : in.positions) box.extend(glm::dvec3(p));
+    const glm::dvec3 ext = box.size();
+    const double range = std::max({ext.x, ext.y, ext.z});
+    const double step = range / double((1u << std::clamp(opt.quant_position, 1, 30)) - 1u);
+    const double h = std::max(step, 1e-9);
+    const PointGrid originals(in.positions, h), decoded_grid(out.decoded_positions, h);
+    auto account = [&](double d) {
+        out.max_error = std::max(out.max_error, d);
+        out.sum_squared_error += d * d;
+        ++out.error_samples;
+    };
+    if (!out.decoded_positions.empty()) {
+        for (const glm::vec3& p : in.positions) account(decoded_grid.nearest(p));
+        for (const glm::vec3& p : out.decoded_positions) account(originals.nearest(p));
+    }
+    return out;
+}
+
+}  // namespace cad2sg::detail

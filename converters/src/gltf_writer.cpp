@@ -1,0 +1,472 @@
+// glTF 2.0 writer: a Scene into one tinygltf::Model, serialised as .glb or .gltf.
+//
+// Layout decisions (see gltf_writer.h for the contract):
+// * glTF node i is Scene node i (pre-order, node 0 = the root, the one root of scene 0), so a
+//   part id in `extras.part_id` is both the Scene node id and the glTF node index.
+// * One glTF mesh per (Scene mesh, material override) pair actually used; the variants of one
+//   Scene mesh share every accessor, only `primitive.material` differs. Sharing therefore
+//   survives: 18 instances of 5 parts give 5 glTF meshes.
+// * Positions stay float in the mesh's own frame (importers choose it near the mesh); the node
+//   transforms go out as TRS with JSON doubles, so a part 1e6 m from the origin keeps its 1 mm
+//   features: the offset lives in the double translation, never in the float vertex data.
+// * `.gltf` embeds its buffer as a base64 data URI rather than a `.bin` beside it: one file is
+//   one atomic rename (AtomicFile), and nothing can be left half-written next to it.
+// * Indices are UNSIGNED_SHORT when every index fits below 65535 (65535 itself is the
+//   primitive-restart value, which the Khronos validator rejects), else UNSIGNED_INT.
+#include "cad2sg/converters/gltf_writer.h"
+
+#include <spdlog/spdlog.h>
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <utility>
+
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "cad2sg/graph/atomic_file.h"
+#include "cad2sg/graph/errors.h"
+#include "gltf_draco.h"
+
+namespace cad2sg {
+namespace {
+
+constexpr int kArrayBuffer = TINYGLTF_TARGET_ARRAY_BUFFER;                  // 34962
+constexpr int kElementArrayBuffer = TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER;   // 34963
+constexpr const char* kDracoExt = "KHR_draco_mesh_compression";
+/// glb chunk lengths are uint32; keep a margin for the JSON chunk and headers.
+constexpr size_t kMaxBufferBytes = 0xFFFFFFFFull - (64u << 20);
+
+/// Appends byte ranges to buffer 0 as buffer views, each starting 4-byte aligned.
+class BufferWriter {
+public:
+    explicit BufferWriter(tinygltf::Model& m) : model_(m) {
+        if (model_.buffers.empty()) model_.buffers.emplace_back();
+    }
+    /// Returns the new buffer view's index. `target` 0 = none (Draco payloads).
+    int add_view(const void* data, size_t bytes, int target) {
+        auto& buf = model_.buffers[0].data;
+        const size_t offset = buf.size();
+        if (offset + bytes + 4 > kMaxBufferBytes)
+            throw OutputError("glTF buffer would exceed 4 GiB (glb limit)");
+        buf.resize(offset + bytes);
+        if (bytes) std::memcpy(buf.data() + offset, data, bytes);
+        buf.resize((buf.size() + 3) & ~size_t(3), 0);
+        tinygltf::BufferView v;
+        v.buffer = 0;
+        v.byteOffset = offset;
+        v.byteLength = bytes;
+        v.target = target;
+        model_.bufferViews.push_back(std::move(v));
+        return static_cast<int>(model_.bufferViews.size() - 1);
+    }
+
+private:
+    tinygltf::Model& model_;
+};
+
+int add_accessor(tinygltf::Model& m, int view, size_t byte_offset, int component, int type,
+                 size_t count, std::vector<double> mn = {}, std::vector<double> mx = {}) {
+    tinygltf::Accessor a;
+    a.bufferView = view;
+    a.byteOffset = byte_offset;
+    a.componentType = component;
+    a.type = type;
+    a.count = count;
+    a.minValues = std::move(mn);
+    a.maxValues = std::move(mx);
+    m.accessors.push_back(std::move(a));
+    return static_cast<int>(m.accessors.size() - 1);
+}
+
+/// Float min/max of positions, as the validator compares them with the float data exactly.
+std::pair<std::vector<double>, std::vector<double>> position_min_max(
+    std::span<const glm::vec3> p) {
+    glm::vec3 mn(std::numeric_limits<float>::max()), mx(-std::numeric_limits<float>::max());
+    for (const glm::vec3& v : p) {
+        mn = glm::min(mn, v);
+        mx = glm::max(mx, v);
+    }
+    return {{mn.x, mn.y, mn.z}, {mx.x, mx.y, mx.z}};
+}
+
+/// Unit normals (the validator checks unit length); degenerate ones become +Z.
+std::vector<glm::vec3> unit_normals(std::span<const glm::vec3> n, size_t& repaired) {
+    std::vector<glm::vec3> out(n.begin(), n.end());
+    for (glm::vec3& v : out) {
+        const float len = glm::length(v);
+        if (!(len > 1e-20f) || !std::isfinite(len)) {
+            v = glm::vec3(0, 0, 1);
+            ++repaired;
+        } else {
+            v /= len;
+        }
+    }
+    return out;
+}
+
+std::vector<glm::vec4> clamped_colors(std::span<const glm::vec4> c) {
+    std::vector<glm::vec4> out(c.begin(), c.end());
+    for (glm::vec4& v : out) v = glm::clamp(v, glm::vec4(0.0f), glm::vec4(1.0f));
+    return out;
+}
+
+tinygltf::Material to_gltf(const Material& m) {
+    auto c01 = [](double v) { return std::clamp(std::isfinite(v) ? v : 0.0, 0.0, 1.0); };
+    tinygltf::Material g;
+    g.name = m.name;
+    g.pbrMetallicRoughness.baseColorFactor = {c01(m.base_color.r), c01(m.base_color.g),
+                                              c01(m.base_color.b), c01(m.opacity)};
+    g.pbrMetallicRoughness.metallicFactor = c01(m.metallic);
+    g.pbrMetallicRoughness.roughnessFactor = c01(m.roughness);
+    if (m.opacity < 1.0f) g.alphaMode = "BLEND";
+    g.doubleSided = m.double_sided;
+    return g;
+}
+
+/// Writes a node's local transform as TRS when it decomposes exactly (rotation, scale with a
+/// possibly negative determinant, translation) and as a matrix otherwise. Identity writes
+/// nothing. All values are JSON doubles. Returns false if only a matrix would do (shear).
+bool set_transform(tinygltf::Node& n, const glm::dmat4& m) {
+    if (m == glm::dmat4(1.0)) return true;
+    const bool affine = m[0][3] == 0.0 && m[1][3] == 0.0 && m[2][3] == 0.0 && m[3][3] == 1.0;
+    glm::dvec3 c[3] = {glm::dvec3(m[0]), glm::dvec3(m[1]), glm::dvec3(m[2])};
+    glm::dvec3 s(glm::length(c[0]), glm::length(c[1]), glm::length(c[2]));
+    bool trs = affine && s.x > 1e-300 && s.y > 1e-300 && s.z > 1e-300;
+    if (trs) {
+        // A mirror (negative determinant) is a negative scale; glTF flips the winding for it.
+        if (glm::dot(c[0], glm::cross(c[1], c[2])) < 0.0) s.x = -s.x;
+        const glm::dmat3 r(c[0] / s.x, c[1] / s.y, c[2] / s.z);
+        const glm::dmat3 rtr = glm::transpose(r) * r;
+        for (int i = 0; i < 3 && trs; ++i)
+            for (int j = 0; j < 3 && trs; ++j)
+                trs = std::abs(rtr[i][j] - (i == j ? 1.0 : 0.0)) < 1e-9;
+        if (trs) {
+            const glm::dquat q = glm::normalize(glm::quat_cast(r));
+            const glm::dvec3 t(m[3]);
+            if (t != glm::dvec3(0.0)) n.translation = {t.x, t.y, t.z};
+            if (std::abs(q.w) < 1.0) n.rotation = {q.x, q.y, q.z, q.w};
+            if (s != glm::dvec3(1.0)) n.scale = {s.x, s.y, s.z};
+            return true;
+        }
+    }
+    n.matrix.assign(glm::value_ptr(m), glm::value_ptr(m) + 16);
+    return false;
+}
+
+/// Builds the model: owns the per-mesh accessor cache and the variant map.
+class ModelBuilder {
+public:
+    ModelBuilder(const Scene& s, const GltfWriteOptions& opt, tinygltf::Model& m)
+        : scene_(s), opt_(opt), model_(m), buffer_(m), cache_(s.meshes.size()) {}
+
+    void build() {
+        model_.asset.version = "2.0";
+        model_.asset.generator = opt_.generator;
+        if (!scene_.source_file.empty()) {
+            tinygltf::Value::Object o;
+            o["source_file"] = tinygltf::Value(scene_.source_file);
+            model_.asset.extras = tinygltf::Value(std::move(o));
+        }
+        for (const Material& mat : scene_.materials) model_.materials.push_back(to_gltf(mat));
+        if (opt_.draco) {
+            model_.extensionsUsed.push_back(kDracoExt);
+            model_.extensionsRequired.push_back(kDracoExt);
+        }
+
+        const size_t n = scene_.node_count();
+        model_.nodes.resize(n);
+        size_t non_trs = 0;
+        for (size_t i = 0; i < n; ++i) {
+            tinygltf::Node& g = model_.nodes[i];
+            g.name = scene_.name[i];
+            if (!set_transform(g, scene_.local[i])) ++non_trs;
+            tinygltf::Value::Object extras;
+            if (!scene_.source_path[i].empty())
+                extras["source_path"] = tinygltf::Value(scene_.source_path[i]);
+            extras["part_id"] = tinygltf::Value(static_cast<int>(i));
+            extras["kind"] = tinygltf::Value(std::string(to_string(scene_.kind[i])));
+            g.extras = tinygltf::Value(std::move(extras));
+            if (scene_.parent[i] >= 0)
+                model_.nodes[static_cast<size_t>(scene_.parent[i])].children.push_back(
+                    static_cast<int>(i));
+            const int32_t mesh_id = scene_.mesh[i];
+            if (mesh_id >= 0 && static_cast<size_t>(mesh_id) < scene_.meshes.size())
+                g.mesh = mesh_for(static_cast<size_t>(mesh_id), scene_.material_override[i]);
+        }
+        if (non_trs)
+            spdlog::warn("glTF: {} node transform(s) with shear written as matrices", non_trs);
+        if (repaired_normals_)
+            spdlog::warn("glTF: {} zero-length normal(s) replaced by +Z", repaired_normals_);
+
+        tinygltf::Scene sc;
+        sc.name = n ? scene_.name[0] : std::string("scene");
+        if (n) sc.nodes.push_back(0);
+        model_.scenes.push_back(std::move(sc));
+        model_.defaultScene = 0;
+        if (model_.buffers[0].data.empty()) model_.buffers.clear();
+    }
+
+    double draco_max_error() const { return draco_max_; }
+    double draco_rms_error() const {
+        return draco_samples_ ? std::sqrt(draco_sum_sq_ / static_cast<double>(draco_samples_)) : 0.0;
+    }
+
+private:
+    /// The glTF primitives of one Scene mesh with their Scene materials; built on first use.
+    struct MeshEntry {
+        bool built = false;
+        std::vector<tinygltf::Primitive> prims;
+        std::vector<int32_t> material;
+    };
+
+    int mesh_for(size_t mesh_id, int32_t override_mat) {
+        if (override_mat >= 0 && static_cast<size_t>(override_mat) >= scene_.materials.size())
+            override_mat = -1;
+        MeshEntry& e = cache_[mesh_id];
+        if (!e.built) {
+            build_primitives(mesh_id, e);
+            e.built = true;
+        }
+        if (e.prims.empty()) return -1;  // nothing drawable: the node keeps no mesh ref
+        const auto key = std::make_pair(mesh_id, override_mat);
+        if (auto it = variants_.find(key); it != variants_.end()) return it->second;
+
+        tinygltf::Mesh gm;
+        gm.name = scene_.meshes[mesh_id].name;
+        for (size_t p = 0; p < e.prims.size(); ++p) {
+            tinygltf::Primitive prim = e.prims[p];
+            const int32_t mat = override_mat >= 0 ? override_mat : e.material[p];
+            prim.material = mat >= 0 && static_cast<size_t>(mat) < scene_.materials.size()
+                                ? mat
+                                : default_material();
+            gm.primitives.push_back(std::move(prim));
+        }
+        model_.meshes.push_back(std::move(gm));
+        const int idx = static_cast<int>(model_.meshes.size() - 1);
+        variants_.emplace(key, idx);
+        return idx;
+    }
+
+    /// glTF's own default material is metallic 1 (renders CAD dark): use a CAD grey instead.
+    int default_material() {
+        if (default_material_ < 0) {
+            Material m;
+            m.name = "cad2sg_default";
+            model_.materials.push_back(to_gltf(m));
+            default_material_ = static_cast<int>(model_.materials.size() - 1);
+        }
+        return default_material_;
+    }
+
+    void build_primitives(size_t mesh_id, MeshEntry& e) {
+        const Mesh& mesh = scene_.meshes[mesh_id];
+        const size_t nv = mesh.positions.size();
+        if (nv == 0 || mesh.indices.empty()) return;
+        for (uint32_t idx : mesh.indices)
+            if (idx >= nv)
+                throw OutputError("mesh '" + mesh.name + "': index " + std::to_string(idx) +
+                                  " out of range (" + std::to_string(nv) + " vertices)");
+        const bool has_n = mesh.normals.size() == nv;
+        const bool has_t = mesh.texcoords.size() == nv;
+        const bool has_c = mesh.colors.size() == nv;
+        if (opt_.draco) {
+            build_draco_primitives(mesh, has_n, has_t, has_c, e);
+            return;
+        }
+
+        // Shared vertex accessors for all primitives of the mesh.
+        std::map<std::string, int> attrs;
+        {
+            auto [mn, mx] = position_min_max(mesh.positions);
+            const int v = buffer_.add_view(mesh.positions.data(), nv * sizeof(glm::vec3), kArrayBuffer);
+            attrs["POSITION"] = add_accessor(model_, v, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                             TINYGLTF_TYPE_VEC3, nv, std::move(mn), std::move(mx));
+        }
+        if (has_n) {
+            const auto n = unit_normals(mesh.normals, repaired_normals_);
+            const int v = buffer_.add_view(n.data(), nv * sizeof(glm::vec3), kArrayBuffer);
+            attrs["NORMAL"] = add_accessor(model_, v, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                           TINYGLTF_TYPE_VEC3, nv);
+        }
+        if (has_t) {
+            const int v = buffer_.add_view(mesh.texcoords.data(), nv * sizeof(glm::vec2), kArrayBuffer);
+            attrs["TEXCOORD_0"] = add_accessor(model_, v, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                               TINYGLTF_TYPE_VEC2, nv);
+        }
+        if (has_c) {
+            const auto c = clamped_colors(mesh.colors);
+            const int v = buffer_.add_view(c.data(), nv * sizeof(glm::vec4), kArrayBuffer);
+            attrs["COLOR_0"] = add_accessor(model_, v, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                            TINYGLTF_TYPE_VEC4, nv);
+        }
+
+        // One index buffer view per mesh; one index accessor per primitive into it.
+        const bool u16 = nv < 65535;
+        int view;
+        if (u16) {
+            std::vector<uint16_t> i16(mesh.indices.begin(), mesh.indices.end());
+            view = buffer_.add_view(i16.data(), i16.size() * 2, kElementArrayBuffer);
+        } else {
+            view = buffer_.add_view(mesh.indices.data(), mesh.indices.size() * 4, kElementArrayBuffer);
+        }
+        const size_t comp = u16 ? 2 : 4;
+        for (const Primitive& p : mesh.primitives) {
+            if (p.index_count < 3 ||
+                static_cast<size_t>(p.first_index) + p.index_count > mesh.indices.size())
+                continue;
+            tinygltf::Primitive gp;
+            gp.mode = TINYGLTF_MODE_TRIANGLES;
+            gp.attributes = attrs;
+            gp.indices = add_accessor(
+                model_, view, size_t(p.first_index) * comp,
+                u16 ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
+                TINYGLTF_TYPE_SCALAR, p.index_count - p.index_count % 3);
+            e.prims.push_back(std::move(gp));
+            e.material.push_back(p.material);
+        }
+    }
+
+    /// Draco: every primitive gets its own compacted vertex set, encoded into one buffer
+    /// view; its accessors keep count/type/min/max but have no bufferView (the spec's rule).
+    void build_draco_primitives(const Mesh& mesh, bool has_n, bool has_t, bool has_c, MeshEntry& e) {
+        const size_t nv = mesh.positions.size();
+        std::vector<uint32_t> remap(nv, UINT32_MAX);
+        for (const Primitive& p : mesh.primitives) {
+            if (p.index_count < 3 ||
+                static_cast<size_t>(p.first_index) + p.index_count > mesh.indices.size())
+                continue;
+            std::vector<glm::vec3> pos, nrm;
+            std::vector<glm::vec2> tex;
+            std::vector<glm::vec4> col;
+            std::vector<uint32_t> idx;
+            std::vector<uint32_t> used;
+            const uint32_t count = p.index_count - p.index_count % 3;
+            idx.reserve(count);
+            for (uint32_t k = 0; k < count; ++k) {
+                const uint32_t v = mesh.indices[p.first_index + k];
+                if (remap[v] == UINT32_MAX) {
+                    remap[v] = static_cast<uint32_t>(used.size());
+                    used.push_back(v);
+                }
+                idx.push_back(remap[v]);
+            }
+            for (uint32_t v : used) {
+                pos.push_back(mesh.positions[v]);
+                if (has_n) nrm.push_back(mesh.normals[v]);
+                if (has_t) tex.push_back(mesh.texcoords[v]);
+                if (has_c) col.push_back(mesh.colors[v]);
+                remap[v] = UINT32_MAX;  // reset for the next primitive
+            }
+            if (has_n) nrm = unit_normals(nrm, repaired_normals_);
+            if (has_c) col = clamped_colors(col);
+
+            detail::DracoPrimitiveInput in{pos, nrm, tex, col, idx};
+            detail::DracoPrimitiveOutput enc = detail::draco_encode_primitive(in, opt_);
+            draco_max_ = std::max(draco_max_, enc.max_error);
+            draco_sum_sq_ += enc.sum_squared_error;
+            draco_samples_ += enc.error_samples;
+
+            if (enc.decoded_faces == 0) continue;  // all faces degenerate: nothing to draw
+            const int view = buffer_.add_view(enc.bytes.data(), enc.bytes.size(), 0);
+            const size_t n = enc.decoded_points;
+            tinygltf::Primitive gp;
+            gp.mode = TINYGLTF_MODE_TRIANGLES;
+            tinygltf::Value::Object ext_attrs;
+            auto [mn, mx] = position_min_max(enc.decoded_positions);
+            gp.attributes["POSITION"] = add_accessor(model_, -1, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                                     TINYGLTF_TYPE_VEC3, n, std::move(mn), std::move(mx));
+            ext_attrs["POSITION"] = tinygltf::Value(enc.position_id);
+            if (has_n) {
+                gp.attributes["NORMAL"] = add_accessor(model_, -1, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                                       TINYGLTF_TYPE_VEC3, n);
+                ext_attrs["NORMAL"] = tinygltf::Value(enc.normal_id);
+            }
+            if (has_t) {
+                gp.attributes["TEXCOORD_0"] = add_accessor(
+                    model_, -1, 0, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, n);
+                ext_attrs["TEXCOORD_0"] = tinygltf::Value(enc.texcoord_id);
+            }
+            if (has_c) {
+                gp.attributes["COLOR_0"] = add_accessor(model_, -1, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                                        TINYGLTF_TYPE_VEC4, n);
+                ext_attrs["COLOR_0"] = tinygltf::Value(enc.color_id);
+            }
+            gp.indices = add_accessor(model_, -1, 0,
+                                      n < 65535 ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT
+                                                : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
+                                      TINYGLTF_TYPE_SCALAR, size_t(enc.decoded_faces) * 3);
+            tinygltf::Value::Object ext;
+            ext["bufferView"] = tinygltf::Value(view);
+            ext["attributes"] = tinygltf::Value(std::move(ext_attrs));
+            gp.extensions[kDracoExt] = tinygltf::Value(std::move(ext));
+            e.prims.push_back(std::move(gp));
+            e.material.push_back(p.material);
+        }
+    }
+
+    const Scene& scene_;
+    const GltfWriteOptions& opt_;
+    tinygltf::Model& model_;
+    BufferWriter buffer_;
+    std::vector<MeshEntry> cache_;
+    std::map<std::pair<size_t, int32_t>, int> variants_;
+    int default_material_ = -1;
+    size_t repaired_normals_ = 0;
+    double draco_max_ = 0.0;
+    double draco_sum_sq_ = 0.0;
+    size_t draco_samples_ = 0;
+};
+
+}  // namespace
+
+GltfWriteReport write_gltf(const Scene& scene, const std::filesystem::path& out,
+                           const GltfWriteOptions& opt) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string ext = out.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (ext != ".glb" && ext != ".gltf")
+        throw OutputError(out.string() + ": output must end in .glb or .gltf");
+    const bool binary = ext == ".glb";
+
+    tinygltf::Model model;
+    ModelBuilder builder(scene, opt, model);
+    try {
+        builder.build();
+    } catch (const OutputError& e) {
+        throw OutputError(out.string() + ": " + e.what());
+    }
+
+    AtomicFile file(out);
+    {
+        std::ofstream os(file.temp_path(), std::ios::binary | std::ios::trunc);
+        if (!os) throw OutputError(out.string() + ": cannot create output file");
+        tinygltf::TinyGLTF gltf;
+        const bool ok = gltf.WriteGltfSceneToStream(&model, os, /*prettyPrint=*/!binary, binary);
+        os.flush();
+        if (!ok || !os) throw OutputError(out.string() + ": write failed (disk full?)");
+    }
+    GltfWriteReport r;
+    std::error_code ec;
+    r.bytes = static_cast<size_t>(std::filesystem::file_size(file.temp_path(), ec));
+    file.commit();
+    r.gltf_meshes = model.meshes.size();
+    r.gltf_nodes = model.nodes.size();
+    r.accessors = model.accessors.size();
+    r.draco_max_error = builder.draco_max_error();
+    r.draco_rms_error = builder.draco_rms_error();
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    spdlog::debug("glTF: wrote {} ({} bytes, {} meshes, {} nodes, {} accessors) in {:.3f} s",
+                  out.string(), r.bytes, r.gltf_meshes, r.gltf_nodes, r.accessors, r.seconds);
+    return r;
+}
+
+}  // namespace cad2sg
