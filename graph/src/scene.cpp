@@ -157,6 +157,12 @@ std::vector<std::string> Scene::validate(size_t max_problems) const {
         if (!finite(local_bounds[i]) || !finite(world_bounds[i]))
             fail(fmt::format("node {}: NaN/inf bounds", i));
     }
+    if (!mesh_lods.empty() && mesh_lods.size() != meshes.size())
+        fail(fmt::format("mesh_lods has {} entries for {} meshes", mesh_lods.size(), meshes.size()));
+    for (size_t m = 0; m < mesh_lods.size(); ++m)
+        for (int32_t l : mesh_lods[m])
+            if (l < 0 || static_cast<size_t>(l) >= meshes.size())
+                fail(fmt::format("mesh {}: level-of-detail mesh {} out of range", m, l));
     for (size_t m = 0; m < meshes.size(); ++m) {
         const Mesh& me = meshes[m];
         const size_t nv = me.positions.size();

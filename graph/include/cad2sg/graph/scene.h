@@ -45,6 +45,10 @@ public:
 
     std::vector<Mesh> meshes;
     std::vector<Material> materials;
+    /// Levels of detail: empty, or one entry per mesh listing the ids of that mesh's coarser
+    /// versions (extra entries of `meshes`, drawn by no node), finest first. A writer may
+    /// emit them as MSFT_lod; everything else may ignore them.
+    std::vector<std::vector<int32_t>> mesh_lods;
 
     /// What an importer skipped or repaired, by name ("invisible_items", "degenerate_faces"),
     /// shown by `cad2sg info`.
