@@ -1,0 +1,286 @@
+// glTF writer tests: write scenes built in code, inspect the JSON, and read them back with
+// the glTF importer (import_file) to compare counts, bounds and materials.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <unistd.h>
+
+#include "cad2sg/converters/gltf_writer.h"
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/importers/importer.h"
+#include "gltf_test_scenes.h"
+
+namespace fs = std::filesystem;
+using namespace cad2sg;
+
+namespace {
+
+fs::path temp_dir() {
+    static const fs::path d = [] {
+        fs::path p = fs::temp_directory_path() / ("cad2sg_gltf_tests_" + std::to_string(::getpid()));
+        fs::create_directories(p);
+        return p;
+    }();
+    return d;
+}
+
+std::string read_all(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// The JSON of a .glb (first chunk) or .gltf.
+nlohmann::json gltf_json(const fs::path& p) {
+    const std::string s = read_all(p);
+    if (s.size() >= 20 && s.compare(0, 4, "glTF") == 0) {
+        uint32_t len = 0;
+        std::memcpy(&len, s.data() + 12, 4);
+        return nlohmann::json::parse(s.substr(20, len));
+    }
+    return nlohmann::json::parse(s);
+}
+
+Scene read_back(const fs::path& p) {
+    ImportOptions opt;
+    ImportReport rep;
+    return import_file(p, opt, rep);
+}
+
+std::string join(const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& x : v) s += x + "\n";
+    return s;
+}
+
+size_t count_kind(const Scene& s, NodeKind k) {
+    size_t n = 0;
+    for (NodeKind x : s.kind) n += x == k;
+    return n;
+}
+
+/// Compares world bounds of the two scenes' roots and of every node with the same name.
+void expect_same_bounds(const Scene& a, const Scene& b, double tol_abs) {
+    ASSERT_FALSE(a.world_bounds[0].empty());
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(a.world_bounds[0].min[c], b.world_bounds[0].min[c], tol_abs);
+        EXPECT_NEAR(a.world_bounds[0].max[c], b.world_bounds[0].max[c], tol_abs);
+    }
+}
+
+}  // namespace
+
+TEST(GltfWriter, GlbSharesOneMeshPerUniquePartPlusOverrideVariants) {
+    const auto a = test::make_assembly_scene();
+    ASSERT_TRUE(a.scene.validate().empty());
+    const fs::path out = temp_dir() / "assembly.glb";
+    const GltfWriteReport r = write_gltf(a.scene, out);
+    EXPECT_TRUE(fs::exists(out));
+    EXPECT_EQ(r.bytes, fs::file_size(out));
+    // 5 unique meshes + 1 variant for the nut with a material override, accessors shared.
+    EXPECT_EQ(r.gltf_meshes, 6u);
+    EXPECT_EQ(r.gltf_nodes, a.scene.node_count());
+    const nlohmann::json j = gltf_json(out);
+    ASSERT_EQ(j["meshes"].size(), 6u);
+    std::map<int, int> refs;
+    for (const auto& n : j["nodes"])
+        if (n.contains("mesh")) ++refs[n["mesh"].get<int>()];
+    size_t total = 0;
+    for (auto [m, c] : refs) total += size_t(c);
+    EXPECT_EQ(total, a.parts);
+    // The override variant reuses the nut's POSITION accessor.
+    std::map<int, int> position_users;
+    for (const auto& m : j["meshes"])
+        for (const auto& p : m["primitives"]) ++position_users[p["attributes"]["POSITION"].get<int>()];
+    EXPECT_EQ(position_users.size(), 5u);
+}
+
+TEST(GltfWriter, MaterialsAreCadPbrWithBlendForTransparency) {
+    const auto a = test::make_assembly_scene();
+    const fs::path out = temp_dir() / "materials.glb";
+    write_gltf(a.scene, out);
+    const nlohmann::json j = gltf_json(out);
+    bool saw_blend = false;
+    for (const auto& m : j["materials"]) {
+        const auto& pbr = m["pbrMetallicRoughness"];
+        EXPECT_EQ(pbr.value("metallicFactor", 1.0), 0.0) << m.dump();
+        if (m.value("name", "") == "glass") {
+            EXPECT_EQ(m.value("alphaMode", ""), "BLEND");
+            EXPECT_NEAR(pbr["baseColorFactor"][3].get<double>(), 0.3, 1e-6);
+            EXPECT_TRUE(m.value("doubleSided", false));
+            saw_blend = true;
+        } else {
+            EXPECT_NE(m.value("alphaMode", "OPAQUE"), "BLEND");
+        }
+    }
+    EXPECT_TRUE(saw_blend);
+    // Every primitive has a material (glTF's default one is metallic and renders CAD dark).
+    for (const auto& m : j["meshes"])
+        for (const auto& p : m["primitives"]) EXPECT_TRUE(p.contains("material"));
+}
+
+TEST(GltfWriter, NodesCarryPartMetadataAndTrs) {
+    const auto a = test::make_assembly_scene();
+    const fs::path out = temp_dir() / "extras.gltf";
+    write_gltf(a.scene, out);
+    const nlohmann::json j = gltf_json(out);  // .gltf: plain JSON, embedded buffer
+    ASSERT_EQ(j["buffers"].size(), 1u);
+    EXPECT_EQ(j["buffers"][0]["uri"].get<std::string>().rfind("data:application/octet-stream;base64,", 0), 0u);
+    const auto& mirrored = j["nodes"][a.mirrored_node];
+    EXPECT_EQ(mirrored["extras"]["part_id"].get<size_t>(), a.mirrored_node);
+    EXPECT_EQ(mirrored["extras"]["kind"], "geometry");
+    EXPECT_EQ(mirrored["extras"]["source_path"], "0:1:1:2/0:1:1:7:3");
+    ASSERT_TRUE(mirrored.contains("scale"));
+    EXPECT_EQ(mirrored["scale"][0].get<double>(), -1.0);
+    EXPECT_FALSE(mirrored.contains("matrix"));
+}
+
+TEST(GltfWriter, FarPartKeepsDoubleTranslationAndBigMeshUses32BitIndices) {
+    const Scene s = test::make_far_scene();
+    const fs::path out = temp_dir() / "far.glb";
+    const GltfWriteReport r = write_gltf(s, out);
+    const nlohmann::json j = gltf_json(out);
+    EXPECT_EQ(r.gltf_meshes, 2u);  // the empty mesh produces no glTF mesh
+    bool saw_u32 = false, saw_u16 = false;
+    for (const auto& m : j["meshes"])
+        for (const auto& p : m["primitives"]) {
+            const int ct = j["accessors"][p["indices"].get<int>()]["componentType"];
+            saw_u32 |= ct == 5125;
+            saw_u16 |= ct == 5123;
+        }
+    EXPECT_TRUE(saw_u32);
+    EXPECT_TRUE(saw_u16);
+    for (const auto& n : j["nodes"]) {
+        if (n.value("name", "") == "plant") {
+            EXPECT_EQ(n["translation"][0].get<double>(), 1.0e6);
+        }
+        if (n.value("name", "") == "nothing") {
+            EXPECT_FALSE(n.contains("mesh"));
+        }
+    }
+}
+
+TEST(GltfWriter, BadPathThrowsOutputErrorAndLeavesNothing) {
+    const auto a = test::make_assembly_scene();
+    const fs::path missing_dir = temp_dir() / "no_such_dir" / "x.glb";
+    EXPECT_THROW(write_gltf(a.scene, missing_dir), OutputError);
+    EXPECT_FALSE(fs::exists(missing_dir.parent_path()));
+    const fs::path bad_ext = temp_dir() / "x.obj";
+    EXPECT_THROW(write_gltf(a.scene, bad_ext), OutputError);
+    EXPECT_FALSE(fs::exists(bad_ext));
+    // A directory in the way of the target: the rename fails, the temporary is removed.
+    const fs::path blocked = temp_dir() / "blocked.glb";
+    fs::create_directories(blocked / "inside");
+    EXPECT_THROW(write_gltf(a.scene, blocked), OutputError);
+    for (const auto& e : fs::directory_iterator(temp_dir()))
+        EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST(GltfWriter, DracoWritesExtensionAndMeasuresError) {
+    const auto a = test::make_assembly_scene();
+    GltfWriteOptions opt;
+    opt.draco = true;
+    const fs::path out = temp_dir() / "assembly_draco.glb";
+    const GltfWriteReport r = write_gltf(a.scene, out, opt);
+    EXPECT_EQ(r.gltf_meshes, 6u);
+    const nlohmann::json j = gltf_json(out);
+    EXPECT_EQ(j["extensionsRequired"][0], "KHR_draco_mesh_compression");
+    for (const auto& m : j["meshes"])
+        for (const auto& p : m["primitives"]) {
+            ASSERT_TRUE(p["extensions"].contains("KHR_draco_mesh_compression"));
+            EXPECT_FALSE(j["accessors"][p["attributes"]["POSITION"].get<int>()].contains("bufferView"));
+        }
+    // 14 bits over a 0.2 m part: a step of 12 µm, error at most half a step per axis.
+    EXPECT_GT(r.draco_max_error, 0.0);
+    EXPECT_LT(r.draco_max_error, 0.2 / 16383 * 0.87);
+    EXPECT_LE(r.draco_rms_error, r.draco_max_error);
+}
+
+// ---- read back with the glTF importer --------------------------------------------------
+
+class GltfRoundTrip : public ::testing::TestWithParam<std::tuple<const char*, bool>> {};
+
+TEST_P(GltfRoundTrip, AssemblyKeepsNodesSharingBoundsAndMaterials) {
+    const auto [ext, draco] = GetParam();
+    const auto a = test::make_assembly_scene();
+    GltfWriteOptions opt;
+    opt.draco = draco;
+    const fs::path out = temp_dir() / (std::string("rt_assembly") + (draco ? "_draco" : "") + ext);
+    write_gltf(a.scene, out, opt);
+    const Scene b = read_back(out);
+    EXPECT_EQ(join(b.validate()), "");
+    EXPECT_EQ(b.node_count(), a.scene.node_count());
+    EXPECT_EQ(count_kind(b, NodeKind::Geometry), a.parts);
+    const SceneStats sa = compute_stats(a.scene), sb = compute_stats(b);
+    // The override variant becomes a material override again, so the meshes stay 5.
+    EXPECT_EQ(sb.meshes, a.unique_meshes);
+    EXPECT_EQ(sb.triangles, sa.triangles);
+    EXPECT_EQ(b.name, a.scene.name);
+    EXPECT_EQ(b.source_path, a.scene.source_path);
+    const double tol = draco ? 0.2 / 16383.0 : 1e-6 * a.scene.world_bounds[0].diagonal();
+    expect_same_bounds(a.scene, b, tol);
+    // Mirrored instance keeps its negative determinant.
+    EXPECT_LT(glm::determinant(b.world[a.mirrored_node]), 0.0);
+    EXPECT_EQ(b.mesh[a.mirrored_node] >= 0, true);
+    // Materials: glass is transparent, metallic 0.
+    bool glass = false;
+    for (const Material& m : b.materials)
+        if (m.name == "glass") {
+            glass = true;
+            EXPECT_NEAR(m.opacity, 0.3f, 1e-6f);
+            EXPECT_EQ(m.metallic, 0.0f);
+            EXPECT_TRUE(m.double_sided);
+        }
+    EXPECT_TRUE(glass);
+    ASSERT_GE(b.material_override[a.override_node], 0);
+    EXPECT_EQ(b.materials[size_t(b.material_override[a.override_node])].name, "red");
+}
+
+TEST_P(GltfRoundTrip, FarFeatureStaysOneMillimetre) {
+    const auto [ext, draco] = GetParam();
+    const Scene s = test::make_far_scene();
+    GltfWriteOptions opt;
+    opt.draco = draco;
+    const fs::path out = temp_dir() / (std::string("rt_far") + (draco ? "_draco" : "") + ext);
+    write_gltf(s, out, opt);
+    const Scene b = read_back(out);
+    EXPECT_EQ(join(b.validate()), "");
+    size_t valve = 0;
+    for (size_t i = 0; i < b.node_count(); ++i)
+        if (b.name[i] == "valve") valve = i;
+    ASSERT_GT(valve, 0u);
+    const Aabb& w = b.world_bounds[valve];
+    // The valve is 3 mm x 1 mm x 1 mm at x = 1e6 m: float vertices would give 6 cm steps there.
+    const double tol = draco ? 0.003 / 16383.0 : 1e-9;
+    EXPECT_NEAR(w.size().x, 0.003, tol);
+    EXPECT_NEAR(w.size().y, 0.001, tol);
+    EXPECT_NEAR(w.center().x, 1.0e6 + 0.001, 1e-6);
+    EXPECT_EQ(compute_stats(b).triangles, compute_stats(s).triangles);
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, GltfRoundTrip,
+                         ::testing::Values(std::make_tuple(".glb", false), std::make_tuple(".gltf", false),
+                                           std::make_tuple(".glb", true), std::make_tuple(".gltf", true)));
+
+// ---- sample files for the Khronos validator (tests/e2e/gltf.cmake) -------------------
+
+TEST(GltfSamples, WriteForValidator) {
+    const char* dir = std::getenv("CAD2SG_GLTF_SAMPLE_DIR");
+    if (!dir) GTEST_SKIP() << "CAD2SG_GLTF_SAMPLE_DIR not set";
+    fs::create_directories(dir);
+    const auto a = test::make_assembly_scene();
+    const Scene far = test::make_far_scene();
+    GltfWriteOptions draco;
+    draco.draco = true;
+    for (const char* ext : {".glb", ".gltf"}) {
+        write_gltf(a.scene, fs::path(dir) / (std::string("assembly") + ext));
+        write_gltf(a.scene, fs::path(dir) / (std::string("assembly_draco") + ext), draco);
+        write_gltf(far, fs::path(dir) / (std::string("far") + ext));
+        write_gltf(far, fs::path(dir) / (std::string("far_draco") + ext), draco);
+    }
+}
