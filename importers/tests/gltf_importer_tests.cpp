@@ -1,0 +1,267 @@
+// glTF importer tests on files made byte by byte: valid minimal files, sharing, and every kind
+// of damage (truncation, bad JSON, out-of-range accessors/views/indices, cycles, unsupported
+// extensions, broken Draco) giving an InputError that names the file and the problem.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/importers/importer.h"
+
+namespace fs = std::filesystem;
+using namespace cad2sg;
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+namespace {
+
+fs::path temp_dir() {
+    static const fs::path d = [] {
+        fs::path p = fs::temp_directory_path() / ("cad2sg_gltf_import_" + std::to_string(::getpid()));
+        fs::create_directories(p);
+        return p;
+    }();
+    return d;
+}
+
+void put_u32(std::string& s, uint32_t v) { s.append(reinterpret_cast<const char*>(&v), 4); }
+
+std::string make_glb(const json& doc, const std::string& bin) {
+    std::string j = doc.dump();
+    while (j.size() % 4) j.push_back(' ');
+    std::string b = bin;
+    while (b.size() % 4) b.push_back('\0');
+    std::string out = "glTF";
+    put_u32(out, 2);
+    put_u32(out, static_cast<uint32_t>(12 + 8 + j.size() + (b.empty() ? 0 : 8 + b.size())));
+    put_u32(out, static_cast<uint32_t>(j.size()));
+    put_u32(out, 0x4E4F534A);
+    out += j;
+    if (!b.empty()) {
+        put_u32(out, static_cast<uint32_t>(b.size()));
+        put_u32(out, 0x004E4942);
+        out += b;
+    }
+    return out;
+}
+
+/// One triangle: 3 float positions (36 bytes) then 3 uint16 indices (6 bytes, padded to 8).
+std::string triangle_bin() {
+    const float p[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const uint16_t i[4] = {0, 1, 2, 0};
+    std::string s(reinterpret_cast<const char*>(p), sizeof p);
+    s.append(reinterpret_cast<const char*>(i), sizeof i);
+    return s;
+}
+
+json triangle_doc() {
+    return json::parse(R"({
+      "asset": {"version": "2.0"},
+      "scenes": [{"nodes": [0]}], "scene": 0,
+      "nodes": [{"name": "top", "children": [1, 2]},
+                {"name": "a", "mesh": 0, "translation": [5, 0, 0], "extras": {"source_path": "0:1:1:2"}},
+                {"name": "b", "mesh": 0, "scale": [-1, 1, 1]}],
+      "meshes": [{"name": "tri", "primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+      "materials": [{"name": "glass", "pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 0.5], "metallicFactor": 0},
+                     "alphaMode": "BLEND"}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                     "min": [0, 0, 0], "max": [1, 1, 0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                      {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+      "buffers": [{"byteLength": 44}]
+    })");
+}
+
+fs::path write_file(const std::string& name, const std::string& bytes) {
+    const fs::path p = temp_dir() / name;
+    std::ofstream(p, std::ios::binary) << bytes;
+    return p;
+}
+
+Scene import(const fs::path& p) {
+    ImportOptions opt;
+    ImportReport rep;
+    return import_file(p, opt, rep);
+}
+
+/// The InputError message for importing `p` ("" if it imported).
+std::string import_error(const fs::path& p) {
+    try {
+        (void)import(p);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST(GltfImporter, ReadsMinimalGlbWithSharedMeshAndMaterial) {
+    const fs::path p = write_file("tri.glb", make_glb(triangle_doc(), triangle_bin()));
+    const Scene s = import(p);
+    EXPECT_TRUE(s.validate().empty());
+    ASSERT_EQ(s.node_count(), 3u);  // "top" became the Scene root
+    EXPECT_EQ(s.name[0], "top");
+    ASSERT_EQ(s.meshes.size(), 1u);  // both nodes share mesh 0
+    EXPECT_EQ(s.mesh[1], s.mesh[2]);
+    EXPECT_EQ(s.source_path[1], "0:1:1:2");
+    EXPECT_EQ(s.meshes[0].triangle_count(), 1u);
+    ASSERT_EQ(s.meshes[0].normals.size(), 3u);  // generated
+    EXPECT_NEAR(s.meshes[0].normals[0].z, 1.0f, 1e-6f);
+    EXPECT_EQ(s.notes.at("generated_normals"), 1);
+    EXPECT_NEAR(s.world_bounds[1].min.x, 5.0, 1e-12);
+    EXPECT_LT(glm::determinant(s.world[2]), 0.0);
+    ASSERT_EQ(s.materials.size(), 1u);
+    EXPECT_FLOAT_EQ(s.materials[0].opacity, 0.5f);
+    EXPECT_FLOAT_EQ(s.materials[0].metallic, 0.0f);
+}
+
+TEST(GltfImporter, ReadsGltfWithEmbeddedBase64Buffer) {
+    json doc = triangle_doc();
+    static const char* b64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    const std::string bin = triangle_bin();
+    std::string enc;
+    for (size_t i = 0; i < bin.size(); i += 3) {
+        uint32_t v = uint32_t(uint8_t(bin[i])) << 16;
+        if (i + 1 < bin.size()) v |= uint32_t(uint8_t(bin[i + 1])) << 8;
+        if (i + 2 < bin.size()) v |= uint32_t(uint8_t(bin[i + 2]));
+        enc += b64[(v >> 18) & 63];
+        enc += b64[(v >> 12) & 63];
+        enc += i + 1 < bin.size() ? b64[(v >> 6) & 63] : '=';
+        enc += i + 2 < bin.size() ? b64[v & 63] : '=';
+    }
+    doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + enc;
+    doc["buffers"][0]["byteLength"] = bin.size();
+    const Scene s = import(write_file("tri.gltf", doc.dump(2)));
+    EXPECT_EQ(s.meshes.size(), 1u);
+    EXPECT_EQ(s.meshes[0].triangle_count(), 1u);
+}
+
+TEST(GltfImporter, TruncatedGlbNamesFileAndProblem) {
+    const std::string glb = make_glb(triangle_doc(), triangle_bin());
+    const fs::path p = write_file("cut.glb", glb.substr(0, glb.size() / 2));
+    const std::string e = import_error(p);
+    EXPECT_THAT(e, HasSubstr(p.string()));
+    EXPECT_THAT(e, HasSubstr("truncated glb"));
+}
+
+TEST(GltfImporter, EveryTruncationIsAnInputErrorNeverACrash) {
+    const std::string glb = make_glb(triangle_doc(), triangle_bin());
+    for (size_t n = 1; n < glb.size(); ++n) {
+        const fs::path p = write_file("every_cut.glb", glb.substr(0, n));
+        EXPECT_NE(import_error(p), "") << "cut at " << n;
+    }
+}
+
+TEST(GltfImporter, BadJsonIsAnInputError) {
+    const fs::path p = write_file("bad.gltf", R"({"asset": {"version": "2.0"}, "nodes": [)");
+    EXPECT_THAT(import_error(p), HasSubstr("invalid glTF JSON"));
+}
+
+TEST(GltfImporter, AccessorPastItsBufferViewIsAnInputError) {
+    json doc = triangle_doc();
+    doc["accessors"][0]["count"] = 1000;
+    const std::string e = import_error(write_file("acc.glb", make_glb(doc, triangle_bin())));
+    EXPECT_THAT(e, HasSubstr("accessors[0]"));
+    EXPECT_THAT(e, HasSubstr("run past the end"));
+}
+
+TEST(GltfImporter, BufferViewOutsideBufferIsAnInputError) {
+    json doc = triangle_doc();
+    doc["bufferViews"][1]["byteOffset"] = 4000;
+    EXPECT_THAT(import_error(write_file("view.glb", make_glb(doc, triangle_bin()))),
+                HasSubstr("lies outside buffer"));
+}
+
+TEST(GltfImporter, BufferLongerThanBinChunkIsAnInputError) {
+    json doc = triangle_doc();
+    doc["buffers"][0]["byteLength"] = 4400;
+    EXPECT_THAT(import_error(write_file("buf.glb", make_glb(doc, triangle_bin()))),
+                HasSubstr("byteLength 4400"));
+}
+
+TEST(GltfImporter, IndexOutOfRangeIsAnInputError) {
+    std::string bin = triangle_bin();
+    const uint16_t bad = 7;
+    std::memcpy(bin.data() + 36 + 2, &bad, 2);
+    EXPECT_THAT(import_error(write_file("idx.glb", make_glb(triangle_doc(), bin))),
+                HasSubstr("index 7 out of range"));
+}
+
+TEST(GltfImporter, MissingAccessorIsAnInputError) {
+    json doc = triangle_doc();
+    doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 9;
+    EXPECT_THAT(import_error(write_file("missing.glb", make_glb(doc, triangle_bin()))),
+                HasSubstr("accessors[9], which does not exist"));
+}
+
+TEST(GltfImporter, NodeCycleIsAnInputError) {
+    json doc = triangle_doc();
+    doc["nodes"][1]["children"] = json::array({0});
+    EXPECT_THAT(import_error(write_file("cycle.glb", make_glb(doc, triangle_bin()))),
+                HasSubstr("cycle"));
+}
+
+TEST(GltfImporter, UnsupportedRequiredExtensionIsAnInputError) {
+    json doc = triangle_doc();
+    doc["extensionsRequired"] = json::array({"EXT_meshopt_compression"});
+    EXPECT_THAT(import_error(write_file("ext.glb", make_glb(doc, triangle_bin()))),
+                HasSubstr("EXT_meshopt_compression, which is not supported"));
+}
+
+TEST(GltfImporter, GarbageDracoPayloadIsAnInputError) {
+    json doc = triangle_doc();
+    doc["extensionsRequired"] = json::array({"KHR_draco_mesh_compression"});
+    doc["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"] =
+        json::parse(R"({"bufferView": 0, "attributes": {"POSITION": 0}})");
+    EXPECT_THAT(import_error(write_file("draco.glb", make_glb(doc, triangle_bin()))),
+                HasSubstr("Draco decoding failed"));
+}
+
+TEST(GltfImporter, NonTrianglePrimitivesAreSkippedAndCounted) {
+    json doc = triangle_doc();
+    json lines = doc["meshes"][0]["primitives"][0];
+    lines["mode"] = 1;
+    doc["meshes"][0]["primitives"].push_back(lines);
+    ImportOptions opt;
+    ImportReport rep;
+    const Scene s = import_file(write_file("lines.glb", make_glb(doc, triangle_bin())), opt, rep);
+    EXPECT_EQ(s.notes.at("gltf_non_triangle_primitives"), 1);
+    EXPECT_EQ(s.meshes[0].primitives.size(), 1u);
+    EXPECT_EQ(rep.warnings.size(), 1u);
+}
+
+TEST(GltfImporter, DeepNodeChainDoesNotOverflowTheStack) {
+    json doc = triangle_doc();
+    const int depth = 10000;
+    json nodes = json::array();
+    for (int i = 0; i < depth; ++i) {
+        json n = {{"translation", {0.001, 0, 0}}};
+        n["name"] = std::to_string(i);
+        if (i + 1 < depth) n["children"] = json::array({i + 1});
+        else n["mesh"] = 0;
+        nodes.push_back(n);
+    }
+    doc["nodes"] = nodes;
+    const Scene s = import(write_file("deep.glb", make_glb(doc, triangle_bin())));
+    EXPECT_EQ(s.node_count(), size_t(depth) + 1);
+    EXPECT_NEAR(s.world_bounds[0].min.x, depth * 0.001, 1e-6);
+}
+
+TEST(GltfImporter, SniffsGlbMagicAndJsonWithAsset) {
+    const Importer* gltf = nullptr;
+    for (const auto& imp : importers())
+        if (imp->format() == "glTF") gltf = imp.get();
+    ASSERT_NE(gltf, nullptr);
+    EXPECT_TRUE(gltf->sniff("glTF\x02\0\0\0"));
+    EXPECT_TRUE(gltf->sniff("  {\n \"asset\": {\"version\": \"2.0\"}"));
+    EXPECT_FALSE(gltf->sniff("{\"type\": \"FeatureCollection\"}"));
+    EXPECT_FALSE(gltf->sniff("ISO-10303-21;"));
+}
