@@ -12,6 +12,8 @@
 #include <limits>
 #include <unordered_map>
 
+#include <spdlog/spdlog.h>
+
 #include "cad2sg/graph/errors.h"
 
 namespace cad2sg::detail {
@@ -29,41 +31,55 @@ int add_float_attribute(draco::Mesh& dm, draco::GeometryAttribute::Type type, in
     return static_cast<int>(pa->unique_id());
 }
 
-/// Nearest-point queries on a uniform hash grid of cell size `h`; the query radius that is
-/// guaranteed exact is `h` (3x3x3 cells), beyond it the search falls back to a linear scan.
+/// Nearest-point queries on a uniform grid of cell size `h` over the box `box`: points sorted
+/// by an exact packed cell key (21 bits per axis), looked up in the 2x2x2 cells nearest the
+/// query's corner, which is exact for distances up to `h`/2; beyond it the query scans every point.
 class PointGrid {
 public:
-    PointGrid(std::span<const glm::vec3> pts, double h) : pts_(pts), h_(h) {
+    PointGrid(std::span<const glm::vec3> pts, const Aabb& box, double h)
+        : pts_(pts), origin_(box.min), h_(std::max(h, box.diagonal() / double(1 << 20))) {
         cells_.reserve(pts.size());
-        for (uint32_t i = 0; i < pts.size(); ++i) cells_[key(cell(pts[i]))].push_back(i);
+        for (uint32_t i = 0; i < pts.size(); ++i) cells_.emplace_back(key(cell(pts[i])), i);
+        std::sort(cells_.begin(), cells_.end());
     }
     double nearest(const glm::vec3& q) const {
+        // The 2x2x2 cells a sphere of radius h/2 around q can touch: exact up to h/2.
+        const glm::dvec3 f = (glm::dvec3(q) - origin_) / h_ + 1.0;
         const glm::ivec3 c = cell(q);
+        const glm::ivec3 side(f.x - std::floor(f.x) < 0.5 ? -1 : 1, f.y - std::floor(f.y) < 0.5 ? -1 : 1,
+                              f.z - std::floor(f.z) < 0.5 ? -1 : 1);
         double best = std::numeric_limits<double>::infinity();
-        for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dz = -1; dz <= 1; ++dz) {
-                    auto it = cells_.find(key(c + glm::ivec3(dx, dy, dz)));
-                    if (it == cells_.end()) continue;
-                    for (uint32_t i : it->second)
-                        best = std::min(best, glm::distance(glm::dvec3(q), glm::dvec3(pts_[i])));
-                }
-        if (best > h_)  // not provably nearest within the neighbourhood: scan everything
+        for (int k = 0; k < 8; ++k) {
+            const glm::ivec3 n = c + glm::ivec3(k & 1 ? side.x : 0, k & 2 ? side.y : 0, k & 4 ? side.z : 0);
+            if (glm::any(glm::lessThan(n, glm::ivec3(0))) || glm::any(glm::greaterThan(n, glm::ivec3(kMaxCell))))
+                continue;
+            const uint64_t key_n = key(n);
+            auto it = std::lower_bound(cells_.begin(), cells_.end(), std::make_pair(key_n, 0u));
+            for (; it != cells_.end() && it->first == key_n; ++it)
+                best = std::min(best, glm::distance(glm::dvec3(q), glm::dvec3(pts_[it->second])));
+        }
+        if (best > 0.5 * h_) {  // not provably nearest within the neighbourhood: scan everything
+            ++scans;
             for (const glm::vec3& p : pts_)
                 best = std::min(best, glm::distance(glm::dvec3(q), glm::dvec3(p)));
+        }
         return best;
     }
+    mutable size_t scans = 0;
 
 private:
+    static constexpr int kMaxCell = (1 << 21) - 1;
     glm::ivec3 cell(const glm::vec3& p) const {
-        return glm::ivec3(glm::floor(glm::dvec3(p) / h_));
+        const glm::dvec3 c = glm::floor((glm::dvec3(p) - origin_) / h_) + 1.0;  // one cell margin
+        return glm::ivec3(glm::clamp(c, glm::dvec3(0.0), glm::dvec3(kMaxCell)));
     }
-    static int64_t key(const glm::ivec3& c) {
-        return (int64_t(c.x) * 73856093) ^ (int64_t(c.y) * 19349663) ^ (int64_t(c.z) * 83492791);
+    static uint64_t key(const glm::ivec3& c) {
+        return (uint64_t(c.x) << 42) | (uint64_t(c.y) << 21) | uint64_t(c.z);
     }
     std::span<const glm::vec3> pts_;
+    glm::dvec3 origin_;
     double h_;
-    std::unordered_map<int64_t, std::vector<uint32_t>> cells_;
+    std::vector<std::pair<uint64_t, uint32_t>> cells_;
 };
 
 }  // namespace
@@ -119,14 +135,15 @@ DracoPrimitiveOutput draco_encode_primitive(const DracoPrimitiveInput& in,
     for (uint32_t i = 0; i < out.decoded_points; ++i)
         pa->ConvertValue<float, 3>(pa->mapped_index(draco::PointIndex(i)), &out.decoded_positions[i].x);
 
-    // Grid cell = one quantization step (Draco quantizes on a cube of the largest extent).
+    // Draco quantizes on a cube of the largest extent: a vertex moves at most 0.87 steps, so
+    // cells of two steps find every true partner without a scan.
     Aabb box;
     for (const glm::vec3& p : in.positions) box.extend(glm::dvec3(p));
     const glm::dvec3 ext = box.size();
     const double range = std::max({ext.x, ext.y, ext.z});
     const double step = range / double((1u << std::clamp(opt.quant_position, 1, 30)) - 1u);
-    const double h = std::max(step, 1e-9);
-    const PointGrid originals(in.positions, h), decoded_grid(out.decoded_positions, h);
+    const double h = std::max(2.0 * step, 1e-9);
+    const PointGrid originals(in.positions, box, h), decoded_grid(out.decoded_positions, box, h);
     auto account = [&](double d) {
         out.max_error = std::max(out.max_error, d);
         out.sum_squared_error += d * d;
@@ -135,6 +152,8 @@ DracoPrimitiveOutput draco_encode_primitive(const DracoPrimitiveInput& in,
     if (!out.decoded_positions.empty()) {
         for (const glm::vec3& p : in.positions) account(decoded_grid.nearest(p));
         for (const glm::vec3& p : out.decoded_positions) account(originals.nearest(p));
+        if (originals.scans + decoded_grid.scans)
+            spdlog::debug("Draco error: {} linear scans", originals.scans + decoded_grid.scans);
     }
     return out;
 }
