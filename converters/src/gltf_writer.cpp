@@ -175,6 +175,15 @@ public:
             o["source_file"] = tinygltf::Value(scene_.source_file);
             model_.asset.extras = tinygltf::Value(std::move(o));
         }
+        // Reserve the plain-layout size up front: growing a buffer of hundreds of MB by
+        // doubling spent most of the write time in memmove (Draco output is far smaller).
+        if (!opt_.draco) {
+            size_t bytes = 0;
+            for (const Mesh& m : scene_.meshes)
+                bytes += m.positions.size() * 12 + m.normals.size() * 12 + m.texcoords.size() * 8 +
+                         m.colors.size() * 16 + m.indices.size() * 4 + 20;
+            model_.buffers[0].data.reserve(std::min(bytes, kMaxBufferBytes));
+        }
         for (const Material& mat : scene_.materials) model_.materials.push_back(to_gltf(mat));
         if (opt_.draco) {
             model_.extensionsUsed.push_back(kDracoExt);
