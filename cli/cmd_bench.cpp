@@ -1,0 +1,227 @@
+// `cad2sg bench FILE --path P --frames N --cull LIST ...`: renders a scene headless along a
+// camera path with a culling pipeline and reports per-frame statistics (render/bench.h).
+#ifdef CAD2SG_HAVE_RENDER
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <charconv>
+#include <iostream>
+
+#include "cad2sg/importers/importer.h"
+#include "cad2sg/render/bench.h"
+#include "cad2sg/render/cull.h"
+#include "cad2sg/render/errors.h"
+#include "cad2sg/render/synthetic_scenes.h"
+#include "command.h"
+
+namespace cad2sg::cli {
+
+/// FILE is anything import_file reads, or "synthetic:NAME[:N]" (render/synthetic_scenes.h).
+Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd);
+/// "WxH" -> width, height. Throws UsageError.
+void parse_size(const std::string& s, int& w, int& h);
+/// "x", "y", "z" (or with a sign) -> axis.
+glm::dvec3 parse_up(const std::string& s);
+
+Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd) {
+    if (file.starts_with("synthetic:")) return render::make_synthetic_scene(file.substr(10));
+    finish_import_options(opt, cmd);
+    ImportReport rep;
+    Scene s = import_file(file, opt, rep);
+    log_import_warnings(rep);
+    return s;
+}
+
+void parse_size(const std::string& s, int& w, int& h) {
+    const size_t x = s.find('x');
+    auto num = [&](std::string_view t, int& out) {
+        auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), out);
+        return ec == std::errc() && p == t.data() + t.size() && out > 0 && out <= 16384;
+    };
+    if (x == std::string::npos || !num(std::string_view(s).substr(0, x), w) ||
+        !num(std::string_view(s).substr(x + 1), h))
+        throw UsageError(fmt::format("--size {}: expected WxH, e.g. 1024x768 (1..16384 each)", s));
+}
+
+glm::dvec3 parse_up(const std::string& s) {
+    const bool neg = !s.empty() && s[0] == '-';
+    const std::string a = (neg || (!s.empty() && s[0] == '+')) ? s.substr(1) : s;
+    glm::dvec3 v(0.0);
+    if (a == "x") v.x = 1;
+    else if (a == "y") v.y = 1;
+    else if (a == "z") v.z = 1;
+    else throw UsageError(fmt::format("--up {}: expected x, y or z (optionally signed)", s));
+    return neg ? -v : v;
+}
+
+namespace {
+
+struct BenchArgs {
+    std::string file;
+    std::string path = "orbit";
+    int frames = 100;
+    std::vector<std::string> culls;
+    std::string json_out;
+    std::string images;
+    std::string compare_to;
+    std::string size = "1024x768";
+    std::string up = "y";
+    int egl_device = -1;
+    int warmup = 2;
+    bool no_render = false;
+    bool no_face_culling = false;
+    bool per_frame = false;
+    std::string save_path;
+    ImportOptions opt;
+};
+
+nlohmann::json summary_json(const render::Summary& s) {
+    return {{"mean", s.mean}, {"stddev", s.stddev}, {"min", s.min}, {"max", s.max}};
+}
+
+int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
+    render::BenchOptions bo;
+    parse_size(a.size, bo.width, bo.height);
+    if (a.frames < 1) throw UsageError("--frames must be at least 1");
+    if (!a.compare_to.empty() && a.compare_to != "none")
+        throw UsageError(fmt::format("--compare-to {}: only 'none' (the no-culling reference) is supported", a.compare_to));
+    bo.frames = a.frames;
+    bo.warmup_frames = std::max(0, a.warmup);
+    bo.egl_device = a.egl_device;
+    bo.culls = a.culls.empty() ? std::vector<std::string>{"vfc"} : a.culls;
+    bo.compare_to_none = a.compare_to == "none";
+    bo.images_dir = a.images;
+    bo.render = !a.no_render;
+    bo.gl_face_culling = !a.no_face_culling;
+    if (bo.compare_to_none && !bo.render) throw UsageError("--compare-to needs rendering (drop --no-render)");
+    // Validate the stage lists before the (possibly slow) import.
+    for (const auto& c : bo.culls) (void)render::make_pipeline(c);
+
+    Scene s = load_render_scene(a.file, a.opt, cmd);
+    const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];
+    const render::CameraPath path = render::CameraPath::from_spec(a.path, bounds, parse_up(a.up));
+    if (!a.save_path.empty()) {
+        nlohmann::json pj = nlohmann::json::parse(path.to_json());
+        write_json(a.save_path, pj);
+    }
+    render::BenchResult r;
+    try {
+        r = render::run_bench(s, path, bo);
+    } catch (const render::RenderError& e) {
+        spdlog::error("{}", e.what());
+        return 4;
+    }
+    const SceneStats st = compute_stats(s);
+
+    nlohmann::json j;
+    j["file"] = a.file;
+    j["path"] = a.path;
+    j["frames"] = a.frames;
+    j["size"] = {bo.width, bo.height};
+    j["gl"] = r.gl_description;
+    j["scene"] = stats_json(st);
+    j["runs"] = nlohmann::json::array();
+    for (const auto& run : r.runs) {
+        nlohmann::json rj;
+        rj["cull"] = run.cull;
+        rj["stages"] = run.stages;
+        rj["conservative"] = run.conservative;
+        rj["frame_ms"] = summary_json(run.wall_ms);
+        rj["cull_ms"] = summary_json(run.cull_ms);
+        rj["fps"] = summary_json(run.fps);
+        rj["parts"] = summary_json(run.parts);
+        rj["triangles"] = summary_json(run.triangles);
+        rj["mean_fps"] = run.wall_ms.mean > 0 ? 1000.0 / run.wall_ms.mean : 0.0;
+        if (run.max_diff_pixels >= 0) {
+            rj["diff_pixels"] = {{"max", run.max_diff_pixels}, {"mean", run.mean_diff_pixels},
+                                 {"frames_with_diff", run.frames_with_diff}};
+        }
+        nlohmann::json fr = nlohmann::json::array();
+        for (const auto& f : run.frames) {
+            nlohmann::json o;
+            o["frame"] = f.frame;
+            o["frame_ms"] = f.wall_ms;
+            o["cull_ms"] = f.cull_ms;
+            o["draw_ms"] = f.draw_ms;
+            o["nodes_visited"] = f.nodes_visited;
+            nlohmann::json culled;
+            for (size_t k = 0; k < run.stages.size(); ++k) culled[run.stages[k]] = f.culled[k];
+            o["culled"] = culled.is_null() ? nlohmann::json::object() : culled;
+            o["parts"] = f.parts_drawn;
+            o["triangles"] = f.triangles;
+            o["draw_calls"] = f.draw_calls;
+            if (f.diff_pixels >= 0) o["diff_pixels"] = f.diff_pixels;
+            fr.push_back(o);
+        }
+        rj["per_frame"] = fr;
+        j["runs"].push_back(rj);
+    }
+    if (!a.json_out.empty()) write_json(a.json_out, j);
+    if (a.json_out == "-") return 0;
+
+    fmt::print("scene    {}: {} nodes, {} parts, {} triangles\n", a.file, st.nodes, st.parts, st.triangles);
+    fmt::print("render   {}x{}, path {}, {} frames{}\n", bo.width, bo.height, a.path, a.frames,
+               bo.render ? ", " + r.gl_description : " (no rendering)");
+    if (a.per_frame) {
+        for (const auto& run : r.runs) {
+            fmt::print("\n{}\n{:>5} {:>9} {:>8} {:>9} {:>8} {:>11} {:>7} {:>8}\n", run.cull, "frame", "frame_ms",
+                       "cull_ms", "visited", "parts", "triangles", "draws", "diff_px");
+            for (const auto& f : run.frames)
+                fmt::print("{:>5} {:>9.3f} {:>8.4f} {:>9} {:>8} {:>11} {:>7} {:>8}\n", f.frame, f.wall_ms, f.cull_ms,
+                           f.nodes_visited, f.parts_drawn, f.triangles, f.draw_calls,
+                           f.diff_pixels >= 0 ? fmt::format("{}", f.diff_pixels) : "-");
+        }
+        fmt::print("\n");
+    }
+    fmt::print("{:<28} {:>9} {:>8} {:>8} {:>8} {:>7} {:>9} {:>9} {:>12} {:>10}\n", "cull", "frame_ms", "stddev",
+               "min", "max", "fps", "cull_ms", "parts", "triangles", "diff_px");
+    for (const auto& run : r.runs) {
+        std::string diff = "-";
+        if (run.max_diff_pixels >= 0) diff = fmt::format("{}/{:.0f}", run.max_diff_pixels, run.mean_diff_pixels);
+        fmt::print("{:<28} {:>9.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>7.1f} {:>9.4f} {:>9.1f} {:>12.0f} {:>10}\n", run.cull,
+                   run.wall_ms.mean, run.wall_ms.stddev, run.wall_ms.min, run.wall_ms.max,
+                   run.wall_ms.mean > 0 ? 1000.0 / run.wall_ms.mean : 0.0, run.cull_ms.mean, run.parts.mean,
+                   run.triangles.mean, diff);
+    }
+    if (bo.compare_to_none) fmt::print("diff_px = max/mean differing pixels against --cull none per frame\n");
+    for (const auto& run : r.runs) {
+        if (run.conservative && run.max_diff_pixels > 0) {
+            spdlog::error("conservative culling '{}' changed the image ({} pixels at most)", run.cull,
+                          run.max_diff_pixels);
+            return 5;
+        }
+    }
+    return 0;
+}
+
+const bool registered = register_command(
+    "bench", "Render a scene headless along a camera path with culling stages; per-frame statistics",
+    [](CLI::App& cmd) -> std::function<int()> {
+        auto a = std::make_shared<BenchArgs>();
+        cmd.add_option("FILE", a->file, "Scene file (STEP, IGES, OBJ, glTF) or synthetic:parts[:N]|city[:N]|tree[:N]")
+            ->required();
+        cmd.add_option("--path", a->path, "Camera path: orbit, zoom, walk or a keyframe .json file")
+            ->capture_default_str();
+        cmd.add_option("--frames", a->frames, "Frames along the path")->capture_default_str();
+        cmd.add_option("--cull", a->culls,
+                       "Culling stages: none or a comma list of vfc, backface, contribution[:N]; repeat the "
+                       "option to compare configurations (default vfc)");
+        cmd.add_option("--json", a->json_out, "Write the statistics as JSON (\"-\" = stdout)");
+        cmd.add_option("--images", a->images, "Write every frame as PNG under DIR/<cull>/");
+        cmd.add_option("--compare-to", a->compare_to,
+                       "none: render the no-culling reference every frame and count differing pixels");
+        cmd.add_option("--size", a->size, "Framebuffer size WxH")->capture_default_str();
+        cmd.add_option("--egl-device", a->egl_device, "EGL device index (EGL_EXT_platform_device) instead of Mesa surfaceless");
+        cmd.add_option("--up", a->up, "Up axis for the generated paths: x, y, z (signed)")->capture_default_str();
+        cmd.add_option("--warmup", a->warmup, "Untimed frames before each run")->capture_default_str();
+        cmd.add_flag("--no-render", a->no_render, "Cull only (no GL context): traversal timings");
+        cmd.add_flag("--no-face-culling", a->no_face_culling, "Draw back faces of single-sided materials too");
+        cmd.add_flag("--per-frame", a->per_frame, "Print one table row per frame");
+        cmd.add_option("--save-path", a->save_path, "Write the camera path's keyframes as JSON");
+        add_import_options(cmd, a->opt);
+        return [a, &cmd] { return run_bench_cmd(*a, cmd); };
+    });
+
+}  // namespace
+}  // namespace cad2sg::cli
+#endif  // CAD2SG_HAVE_RENDER

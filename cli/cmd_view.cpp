@@ -1,0 +1,67 @@
+// `cad2sg view FILE`: an interactive window over a scene (render/viewer.h).
+#ifdef CAD2SG_HAVE_RENDER
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "cad2sg/importers/importer.h"
+#include "cad2sg/render/errors.h"
+#include "cad2sg/render/viewer.h"
+#include "command.h"
+
+namespace cad2sg::cli {
+
+Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd);
+void parse_size(const std::string& s, int& w, int& h);
+glm::dvec3 parse_up(const std::string& s);
+
+namespace {
+
+struct ViewArgs {
+    std::string file;
+    std::string size = "1024x768";
+    std::string cull = "vfc";
+    std::string up = "y";
+    int frames = 0;
+    int contribution = 4;
+    ImportOptions opt;
+};
+
+int run_view(ViewArgs& a, CLI::App& cmd) {
+    render::ViewerOptions vo;
+    parse_size(a.size, vo.width, vo.height);
+    vo.frames = std::max(0, a.frames);
+    vo.cull = a.cull;
+    vo.up = parse_up(a.up);
+    vo.contribution_pixels = std::max(1, a.contribution);
+    Scene s = load_render_scene(a.file, a.opt, cmd);
+    try {
+        const render::FrameStats st = render::run_viewer(s, vo);
+        if (vo.frames > 0)
+            fmt::print("view: {} frames, last {:.2f} ms, {} parts, {} triangles, {} draw calls\n", st.frame + 1,
+                       st.wall_ms, st.parts_drawn, st.triangles, st.draw_calls);
+    } catch (const render::RenderError& e) {
+        spdlog::error("{}", e.what());
+        return 4;
+    }
+    return 0;
+}
+
+const bool registered = register_command(
+    "view", "Open a scene in a window: orbit/pan/zoom, keys V/B/C/F toggle the culling stages",
+    [](CLI::App& cmd) -> std::function<int()> {
+        auto a = std::make_shared<ViewArgs>();
+        cmd.add_option("FILE", a->file, "Scene file or synthetic:parts[:N]|city[:N]|tree[:N]")->required();
+        cmd.add_option("--size", a->size, "Window size WxH")->capture_default_str();
+        cmd.add_option("--cull", a->cull, "Initial stages: comma list of vfc, backface, contribution")
+            ->capture_default_str();
+        cmd.add_option("--contribution-pixels", a->contribution, "Contribution culling threshold")
+            ->capture_default_str();
+        cmd.add_option("--up", a->up, "Up axis: x, y, z (signed)")->capture_default_str();
+        cmd.add_option("--frames", a->frames, "Exit after N frames, orbiting once (tests)");
+        add_import_options(cmd, a->opt);
+        return [a, &cmd] { return run_view(*a, cmd); };
+    });
+
+}  // namespace
+}  // namespace cad2sg::cli
+#endif  // CAD2SG_HAVE_RENDER
