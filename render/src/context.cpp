@@ -92,6 +92,10 @@ public:
                                     EGL_NONE};
         context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, ctx_attrs);
         if (context_ == EGL_NO_CONTEXT) fail("cannot create an OpenGL 4.5 core context");
+        prev_display_ = eglGetCurrentDisplay();
+        prev_context_ = eglGetCurrentContext();
+        prev_draw_ = eglGetCurrentSurface(EGL_DRAW);
+        prev_read_ = eglGetCurrentSurface(EGL_READ);
         if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_)) fail("eglMakeCurrent failed");
         if (epoxy_gl_version() < 45)
             throw RenderError(fmt::format("headless OpenGL: got OpenGL {}.{}, need 4.5",
@@ -102,7 +106,13 @@ public:
         if (display_ != EGL_NO_DISPLAY) {
             eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
             if (context_ != EGL_NO_CONTEXT) eglDestroyContext(display_, context_);
-            if (initialized_) eglTerminate(display_);
+            // Restore a context that was current before this one (nested use in tests).
+            // eglTerminate is skipped: the display is shared per platform, and terminating
+            // it would destroy that outer context too.
+            if (prev_context_ != EGL_NO_CONTEXT && prev_display_ != EGL_NO_DISPLAY)
+                eglMakeCurrent(prev_display_, prev_draw_, prev_read_, prev_context_);
+            else if (initialized_)
+                eglTerminate(display_);
         }
     }
     std::string description() const override {
@@ -115,6 +125,9 @@ private:
     EGLDisplay display_ = EGL_NO_DISPLAY;
     EGLContext context_ = EGL_NO_CONTEXT;
     bool initialized_ = false;
+    EGLDisplay prev_display_ = EGL_NO_DISPLAY;
+    EGLContext prev_context_ = EGL_NO_CONTEXT;
+    EGLSurface prev_draw_ = EGL_NO_SURFACE, prev_read_ = EGL_NO_SURFACE;
 };
 
 }  // namespace
