@@ -5,8 +5,14 @@
 // depth and inner-volume ratio, and the growth exponent b of t ~ n^b between sizes
 // (n log n gives b slightly above 1).
 //
-//   restructure_bench [--reps R] [--max-parts N] [--markdown]
+// By default the process keeps freed memory (mallopt: no mmap for big blocks, no trim), as a
+// long-running converter would after its first scene; on this project's sandboxed 2-core
+// machines a first-touch page fault costs tens of microseconds and otherwise dominates
+// every figure. --cold keeps glibc's defaults and measures that too.
+//
+//   restructure_bench [--reps R] [--max-parts N] [--markdown] [--cold]
 #include <fmt/format.h>
+#include <malloc.h>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
@@ -85,14 +91,21 @@ int main(int argc, char** argv) {
     int reps = 7;
     uint32_t max_parts = 100000;
     bool markdown = false;
+    bool cold = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::max(1, std::atoi(argv[++i]));
         else if (!std::strcmp(argv[i], "--max-parts") && i + 1 < argc) max_parts = static_cast<uint32_t>(std::atoi(argv[++i]));
         else if (!std::strcmp(argv[i], "--markdown")) markdown = true;
+        else if (!std::strcmp(argv[i], "--cold")) cold = true;
         else {
-            fmt::print(stderr, "usage: restructure_bench [--reps R] [--max-parts N] [--markdown]\n");
+            fmt::print(stderr, "usage: restructure_bench [--reps R] [--max-parts N] [--markdown] [--cold]\n");
             return 64;
         }
+    }
+    if (!cold) {
+        mallopt(M_MMAP_THRESHOLD, 1 << 30);
+        mallopt(M_TRIM_THRESHOLD, 1 << 30);
+        mallopt(M_TOP_PAD, 256 << 20);
     }
     const std::vector<uint32_t> sizes_all = {306, 530, 1900, 13270, 30385, 100000};
     std::vector<uint32_t> sizes;
@@ -127,7 +140,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> head = {"structure"};
     for (size_t si = 0; si < sizes.size(); ++si) head.push_back(fmt::format("{} parts", sizes[si]));
     head.push_back("exponent");
-    fmt::print("Build time, ms (best of {} runs; input nodes:", reps);
+    fmt::print("Build time, ms (best of {} runs, {} heap; input nodes:", reps, cold ? "cold" : "warm");
     for (size_t n : in_nodes) fmt::print(" {}", n);
     fmt::print(")\n\n");
     row(head);
