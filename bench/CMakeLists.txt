@@ -13,3 +13,8 @@ foreach(src ${_bench_srcs})
   endforeach()
   cad2sg_target_defaults(${n})
 endforeach()
+# obj_import_bench compares against Assimp and tinyobjloader (baselines only, never in cad2sg).
+if(TARGET obj_import_bench)
+  find_package(assimp REQUIRED)
+  target_link_libraries(obj_import_bench PRIVATE assimp::assimp tinyobjloader::tinyobjloader)
+endif()

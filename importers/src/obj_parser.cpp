@@ -15,6 +15,15 @@
 #include <fast_float/fast_float.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -38,6 +47,27 @@ namespace {
 
 /// Bytes a chunk parses between two calls of ReadOptions::release (and abort checks).
 constexpr uint64_t kReleaseBytes = 8u << 20;
+
+/// Asks for transparent huge pages on a large buffer: first-touch page faults are a large
+/// part of parsing time (4 KiB each otherwise, and expensive in virtual machines).
+void advise_huge(const void* data, size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (bytes < (size_t(4) << 20)) return;
+    const uintptr_t huge = uintptr_t(2) << 20;
+    const uintptr_t lo = (reinterpret_cast<uintptr_t>(data) + huge - 1) & ~(huge - 1);
+    const uintptr_t hi = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(huge - 1);
+    if (hi > lo) ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#else
+    (void)data;
+    (void)bytes;
+#endif
+}
+
+template <class T>
+void reserve_huge(std::vector<T>& v, size_t n) {
+    v.reserve(n);
+    advise_huge(v.data(), v.capacity() * sizeof(T));
+}
 
 struct ParseFailure {
     uint64_t line;
@@ -123,23 +153,36 @@ uint64_t next_logical_start(std::string_view text, uint64_t pos) {
 
 ChunkCounts count_chunk(const char* tb, const char* b, const char* e) {
     ChunkCounts c;
-    bool cont = false;
-    const char* p = b;
-    while (p < e) {
-        const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(e - p)));
-        if (!cont) {
-            switch (classify(p, nl ? nl : e)) {
-                case Kw::V: ++c.v; break;
-                case Kw::Vt: ++c.vt; break;
-                case Kw::Vn: ++c.vn; break;
-                case Kw::Other: break;
-            }
+    // One statement per newline: classify the line after it (unless the newline is escaped).
+    // `classify` stops at the next newline by itself, so the chunk end bounds it.
+    auto line_start = [&](const char* p) {
+        switch (classify(p, e)) {
+            case Kw::V: ++c.v; break;
+            case Kw::Vt: ++c.vt; break;
+            case Kw::Vn: ++c.vn; break;
+            case Kw::Other: break;
         }
-        if (!nl) break;
-        cont = continued_at(tb, nl);
+    };
+    auto newline = [&](const char* nl) {
         ++c.lines;
-        p = nl + 1;
+        if (!continued_at(tb, nl) && nl + 1 < e) line_start(nl + 1);
+    };
+    if (b < e) line_start(b);
+    const char* p = b;
+#if defined(__SSE2__)
+    // 16 bytes at a time: a bit mask of the newlines, then one step per newline.
+    const __m128i lf = _mm_set1_epi8('\n');
+    for (; p + 16 <= e; p += 16) {
+        unsigned mask = static_cast<unsigned>(_mm_movemask_epi8(
+            _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)), lf)));
+        while (mask) {
+            newline(p + __builtin_ctz(mask));
+            mask &= mask - 1;
+        }
     }
+#endif
+    for (; p < e; ++p)
+        if (*p == '\n') newline(p);
     return c;
 }
 
@@ -199,7 +242,13 @@ public:
         : tb_(tb), p_(plan.begin), e_(plan.end), line_(plan.first_line), plan_(plan),
           v_(plan.v0), vt_(plan.vt0), vn_(plan.vn0), total_v_(total_v), total_vt_(total_vt),
           total_vn_(total_vn), attr_(attr), out_(out), opt_(opt), first_failed_(first_failed),
-          chunk_index_(chunk_index) {}
+          chunk_index_(chunk_index) {
+        // Room for the densest usual face text ("f 1//1 2//2 3//3": 6 bytes a corner), so
+        // the arrays rarely move; untouched reserved pages cost no memory.
+        const size_t bytes = static_cast<size_t>(plan.end - plan.begin);
+        reserve_huge(out.faces.corner_v, bytes / 6);
+        reserve_huge(out.faces.face_start, bytes / 18);
+    }
 
     void run() {
         const char* released = p_;
@@ -418,8 +467,11 @@ private:
             fail("'vt' component out of float range");
         ++vt_;
     }
-    static void push_optional(std::vector<uint32_t>& a, size_t corner, uint32_t value) {
-        if (a.empty() && value == kNone) return;
+    void push_optional(std::vector<uint32_t>& a, size_t corner, uint32_t value) {
+        if (a.empty()) {
+            if (value == kNone) return;
+            reserve_huge(a, out_.faces.corner_v.capacity());
+        }
         if (a.size() < corner) a.resize(corner, kNone);
         a.push_back(value);
     }
@@ -619,6 +671,9 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
     attr.positions = std::make_unique_for_overwrite<double[]>(3 * nv);
     attr.normals = std::make_unique_for_overwrite<float[]>(3 * nvn);
     attr.texcoords = std::make_unique_for_overwrite<float[]>(2 * nvt);
+    advise_huge(attr.positions.get(), 3 * nv * sizeof(double));
+    advise_huge(attr.normals.get(), 3 * nvn * sizeof(float));
+    advise_huge(attr.texcoords.get(), 2 * nvt * sizeof(float));
 
     // 3. Parse pass.
     std::vector<ChunkResult> results(nchunks);
