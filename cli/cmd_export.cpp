@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 
 #include "cad2sg/converters/gltf_writer.h"
@@ -70,13 +71,15 @@ std::function<int()> setup_main_job(CLI::App& app) {
         const double total =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-        fmt::print("{} -> {}\n", a->file, out.string());
-        fmt::print("  {} parts ({} instanced), {} unique meshes, {} materials, {} triangles\n",
+        // With `--json -` stdout carries only the JSON; the human summary goes to stderr.
+        std::FILE* human = a->json == "-" ? stderr : stdout;
+        fmt::print(human, "{} -> {}\n", a->file, out.string());
+        fmt::print(human, "  {} parts ({} instanced), {} unique meshes, {} materials, {} triangles\n",
                    st.parts, st.instanced_parts, st.meshes, st.materials, st.triangles);
-        fmt::print("  output {}{}; read {:.2f} s, tessellate {:.2f} s, write {:.2f} s, total {:.2f} s\n",
+        fmt::print(human, "  output {}{}; read {:.2f} s, tessellate {:.2f} s, write {:.2f} s, total {:.2f} s\n",
                    human_bytes(w.bytes), a->gltf.draco ? " (Draco)" : "", rep.read_seconds,
                    rep.tessellate_seconds, w.seconds, total);
-        if (!rep.warnings.empty()) fmt::print("  {} warning(s)\n", rep.warnings.size());
+        if (!rep.warnings.empty()) fmt::print(human, "  {} warning(s)\n", rep.warnings.size());
 
         if (!a->json.empty()) {
             nlohmann::json j = stats_json(st);
