@@ -431,6 +431,9 @@ private:
         double d[7];
         const int n = numbers(d, 7, "v");
         if (n < 3) fail("'v' needs 3 coordinates, found " + std::to_string(n));
+        // Parts are stored as float relative to their centre: keep any difference in range.
+        for (int i = 0; i < 3; ++i)
+            if (std::abs(d[i]) > 1e38) fail("coordinate " + std::to_string(d[i]) + " is out of range (|x| > 1e38)");
         if (v_ >= plan_.v0 + plan_.counts.v) throw std::logic_error("OBJ reader: vertex overflow");
         double* dst = attr_.positions.get() + 3 * v_;
         dst[0] = d[0];
