@@ -63,10 +63,11 @@ void advise_huge(const void* data, size_t bytes) {
 #endif
 }
 
+/// Reserves room for `n` elements. No huge pages here: the partly used last huge page of
+/// every chunk's arrays would add up to megabytes of resident memory per chunk.
 template <class T>
-void reserve_huge(std::vector<T>& v, size_t n) {
+void reserve_room(std::vector<T>& v, size_t n) {
     v.reserve(n);
-    advise_huge(v.data(), v.capacity() * sizeof(T));
 }
 
 struct ParseFailure {
@@ -246,8 +247,8 @@ public:
         // Room for the densest usual face text ("f 1//1 2//2 3//3": 6 bytes a corner), so
         // the arrays rarely move; untouched reserved pages cost no memory.
         const size_t bytes = static_cast<size_t>(plan.end - plan.begin);
-        reserve_huge(out.faces.corner_v, bytes / 6);
-        reserve_huge(out.faces.face_start, bytes / 18);
+        reserve_room(out.faces.corner_v, bytes / 6);
+        reserve_room(out.faces.face_start, bytes / 18);
     }
 
     void run() {
@@ -473,7 +474,7 @@ private:
     void push_optional(std::vector<uint32_t>& a, size_t corner, uint32_t value) {
         if (a.empty()) {
             if (value == kNone) return;
-            reserve_huge(a, out_.faces.corner_v.capacity());
+            reserve_room(a, out_.faces.corner_v.capacity());
         }
         if (a.size() < corner) a.resize(corner, kNone);
         a.push_back(value);
