@@ -1,0 +1,87 @@
+#pragma once
+/// Private to importers/: turns an OpenCASCADE XDE (XCAF) document into a Scene. Shared by
+/// the STEP and the IGES importer; OpenCASCADE types never leave importers/src.
+#include <Message_Gravity.hxx>
+#include <Message_Printer.hxx>
+#include <TDocStd_Document.hxx>
+
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/importers/importer.h"
+
+namespace cad2sg::detail {
+
+/// How the document's lengths relate to metres and to the file's declared unit.
+struct XdeUnits {
+    /// One document length unit in metres (the readers convert to the session unit, mm).
+    double doc_unit_to_metre = 0.001;
+    /// One model (file) unit in document units; absolute deflections are given in model units.
+    double model_unit_in_doc_units = 1.0;
+};
+
+/// The document holds no usable geometry (no shape, or nothing that tessellates).
+class NoGeometryError : public InputError {
+public:
+    using InputError::InputError;
+};
+
+/// Builds the Scene of `doc` (see occt_xde_scene.cpp for the mapping rules: node per part
+/// instance, shared meshes, colors, units, far-origin precision). Fills the tessellation time
+/// and counts in `report`. Throws NoGeometryError naming `file` when the document holds no
+/// geometry at all.
+[[nodiscard]] Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& units,
+                                         const std::string& file, const ImportOptions& opt,
+                                         ImportReport& report);
+
+/// A new, empty XCAF document (thread-safe).
+[[nodiscard]] Handle(TDocStd_Document) new_xcaf_document();
+
+/// Captures what OpenCASCADE's readers send to the default messenger while it lives, and
+/// silences the stock printers (which write to stdout and would break `info --json`).
+/// Only one capture can be active at a time (a process-wide mutex serialises readers).
+class OcctMessageCapture {
+public:
+    OcctMessageCapture();
+    ~OcctMessageCapture();
+    OcctMessageCapture(const OcctMessageCapture&) = delete;
+    OcctMessageCapture& operator=(const OcctMessageCapture&) = delete;
+
+    struct Line {
+        Message_Gravity gravity;
+        std::string text;
+    };
+    /// Lines received so far (warnings and worse; trace/info dropped).
+    [[nodiscard]] std::vector<Line> lines() const;
+
+private:
+    std::unique_lock<std::mutex> lock_;
+    Handle(Message_Printer) printer_;
+    std::vector<Handle(Message_Printer)> saved_;
+};
+
+/// One readable line from a name: UTF-8, raw CR/LF/TAB replaced by spaces, runs collapsed,
+/// trimmed.
+[[nodiscard]] std::string clean_name(std::string s);
+
+}  // namespace cad2sg::detail
+
+#include <Interface_CheckIterator.hxx>
+
+namespace cad2sg::detail {
+
+/// Turns the reader's entity checks and captured messages into report warnings with counts
+/// by kind ("syntax_errors", "unresolved_references", "reader_errors", "reader_warnings").
+/// `max_lines` warning lines are kept per kind; the counts are exact.
+void add_reader_checks(const Interface_CheckIterator& checks,
+                       const std::vector<OcctMessageCapture::Line>& messages,
+                       ImportReport& report, size_t max_lines = 5);
+
+/// Length of a unit named in a STEP or IGES file ("MILLIMETRE", "MM", "INCH", "IN", ...) in
+/// metres; 0 if unknown.
+[[nodiscard]] double unit_name_to_metre(std::string name);
+
+}  // namespace cad2sg::detail
