@@ -5,6 +5,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -269,31 +270,35 @@ TEST_F(GlTest, ConservativeCullingIsPixelExactOnRandomViewsOfCityScene) {
 
 TEST_F(GlTest, ConservativeCullingIsPixelExactOnCorpusFiles) {
     // Real CAD files once an importer reads them (STEP/IGES importers land separately).
+    // A fixed list of small files that import in well under a second (the corpus also holds
+    // deliberately slow and broken ones, which the importer tests cover).
     const fs::path dir(CAD2SG_CORPUS_DIR);
+    const char* names[] = {"step/as1-oc-214-mat.stp", "step/trj6_as1-ec-214.stp", "step/screw.step",
+                           "step/bug24283_spheres.stp", "step/bug28366_fuselage.stp",
+                           "step/bug25381_test_assembly_invisible.step"};
     int files = 0;
-    if (fs::exists(dir)) {
-        std::vector<fs::path> paths;
-        for (const auto& e : fs::recursive_directory_iterator(dir))
-            if (e.is_regular_file() && e.file_size() < 3'000'000) paths.push_back(e.path());
-        std::sort(paths.begin(), paths.end());
-        for (const auto& p : paths) {
-            if (files >= 4) break;
-            Scene s;
-            try {
-                ImportOptions opt;
-                ImportReport rep;
-                s = import_file(p, opt, rep);
-            } catch (const Error&) {
-                continue;  // not importable (yet)
-            }
-            if (s.empty() || s.world_bounds[0].empty() || s.meshes.empty()) continue;
-            s.source_file = "corpus:" + p.stem().string();
-            const ConservativeResult r = random_views(s, 25, 13, 192, 144);
-            EXPECT_EQ(r.vfc_diff, 0) << p;
-            EXPECT_EQ(r.backface_diff, 0) << p;
-            EXPECT_EQ(r.both_diff, 0) << p;
-            ++files;
+    for (const char* name : names) {
+        const fs::path p = dir / name;
+        if (!fs::exists(p)) continue;
+        Scene s;
+        try {
+            ImportOptions opt;
+            ImportReport rep;
+            s = import_file(p, opt, rep);
+        } catch (const Error&) {
+            continue;  // not importable (yet)
         }
+        if (s.empty() || s.world_bounds[0].empty() || s.meshes.empty()) continue;
+        if (compute_stats(s).triangles > 300000) continue;  // keep the suite fast on llvmpipe
+        s.source_file = "corpus:" + p.stem().string();
+        const ConservativeResult r = random_views(s, 50, 13, 192, 144);
+        std::printf("corpus %s: %d views, %llu/%llu/%llu parts drawn (none/vfc/backface)\n", name, r.views,
+                    (unsigned long long)r.parts_none, (unsigned long long)r.parts_vfc,
+                    (unsigned long long)r.parts_backface);
+        EXPECT_EQ(r.vfc_diff, 0) << p;
+        EXPECT_EQ(r.backface_diff, 0) << p;
+        EXPECT_EQ(r.both_diff, 0) << p;
+        ++files;
     }
     if (files == 0) GTEST_SKIP() << "no corpus file imports yet";
 }
