@@ -134,6 +134,26 @@ Aabb part_box(const Part& p) {
     return b;
 }
 
+uint64_t expanded_parts(const Design& d, uint32_t a) {
+    std::vector<uint64_t> n(a + 1, 0);
+    for (uint32_t i = 0; i <= a; ++i)
+        for (const auto& c : d.assemblies[i].comps) n[i] += c.is_part ? 1 : n[c.ref];
+    return n[a];
+}
+
+glm::dmat4 along(const glm::dvec3& from, const glm::dvec3& to) {
+    const glm::dvec3 z = glm::normalize(to - from);
+    const glm::dvec3 helper = std::abs(z.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+    const glm::dvec3 x = glm::normalize(glm::cross(helper, z));
+    const glm::dvec3 y = glm::cross(z, x);
+    glm::dmat4 m(1.0);
+    m[0] = glm::dvec4(x, 0);
+    m[1] = glm::dvec4(y, 0);
+    m[2] = glm::dvec4(z, 0);
+    m[3] = glm::dvec4(from, 1);
+    return m;
+}
+
 std::vector<uint64_t> part_instances(const Design& d) {
     std::vector<uint64_t> pinst(d.parts.size(), 0);
     std::vector<uint64_t> mult(d.assemblies.size(), 0);

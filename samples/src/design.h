@@ -139,6 +139,11 @@ DesignedCounts count(const Design& d);
 /// The analytic box of one part in its own frame (mm).
 Aabb part_box(const Part& p);
 
+/// Parts in the expanded subtree of assembly `a`.
+uint64_t expanded_parts(const Design& d, uint32_t a);
+/// A placement taking +z to the direction from `from` to `to`, origin at `from` (rods, arms).
+glm::dmat4 along(const glm::dvec3& from, const glm::dvec3& to);
+
 /// Instances of every part in the expanded tree (index = part index).
 std::vector<uint64_t> part_instances(const Design& d);
 

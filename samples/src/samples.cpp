@@ -39,22 +39,22 @@ const std::vector<Entry>& entries() {
             e.push_back({std::move(i), m});
         };
         add("picker", "cotton picker: closed chassis around rows of spindle drums, thousands of small parts inside",
-            1.0, 0, detail::make_picker);
+            0.2, 5396472, detail::make_picker);
         add("boombox", "boom box: case with boards, resistors, capacitors, ICs and speakers inside",
-            1.0, 0, detail::make_boombox);
+            1.0, 126028, detail::make_boombox);
         add("f1", "Formula One car: body and chassis around engine, gearbox, suspension, driver",
-            1.0, 0, detail::make_f1);
+            1.0, 80342, detail::make_f1);
         add("f1anim", "three F1 cars driving a figure eight around two obstacles (+ .anim.json)",
-            1.0, 0, detail::make_f1anim);
+            1.0, 241502, detail::make_f1anim);
         add("city", "city: streets of buildings whose facades occlude the inner streets, cars in the streets",
-            1.0, 0, detail::make_city);
+            1.0, 199964, detail::make_city);
         add("bigcity", "the city tile replicated 4 x 4 (one product, 16 placements) on one ground",
-            1.0, 0, detail::make_bigcity);
+            0.25, 3199244, detail::make_bigcity);
         add("hardcases", "edge cases: 1e6 m offsets beside 1e-5 m parts, mirrored instances, zero-thickness faces, "
             "a part shared 1,000 times, a 200-deep chain, coincident parts",
-            1.0, 0, detail::make_hardcases);
+            1.0, 162996, detail::make_hardcases);
         add("gearbox", "small gearbox: housing, shafts, gears, bearings, shared bolts (samples/data/gearbox.step)",
-            1.0, 0, detail::make_gearbox);
+            1.0, 60150, detail::make_gearbox);
         return e;
     }();
     return all;

@@ -6,11 +6,12 @@
 // be byte-identical for a seed, so the DATA section is renumbered here by content alone:
 //  1. every entity gets a structural hash (its text with each reference replaced by the
 //     referenced entity's hash), computed iteratively in post-order;
-//  2. lists known to be unordered sets (the items of a presentation representation) are
-//     sorted by those hashes;
+//  2. lists known to be unordered sets (the items of a shape or presentation representation:
+//     placements and styled items, whose order carries no meaning) are sorted by those hashes;
 //  3. entities are renumbered in pre-order from the roots (entities nobody references),
 //     roots sorted by hash, children in the order they appear in the text.
-// Equal hashes mean equal subtrees, so ties cannot change the output text.
+// Equal hashes mean equal subtrees. Known gap: two distinct but equal subtrees (two products
+// with identical geometry) referenced from elsewhere can still swap numbers between runs.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -52,6 +53,8 @@ uint64_t mix(uint64_t h, uint64_t v) {
     return h;
 }
 
+const std::string kNauoMarker = "\x01nauo\x01";
+
 bool is_unordered_set_type(const std::string& text) {
     // The leading keyword of the entity.
     size_t b = text.find_first_not_of(" \n\r\t");
@@ -59,7 +62,7 @@ bool is_unordered_set_type(const std::string& text) {
     size_t e = text.find('(', b);
     const std::string kw = text.substr(b, e == std::string::npos ? std::string::npos : e - b);
     return kw == "MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_REPRESENTATION" ||
-           kw == "DRAUGHTING_MODEL";
+           kw == "DRAUGHTING_MODEL" || kw == "SHAPE_REPRESENTATION";
 }
 
 }  // namespace
@@ -118,6 +121,19 @@ void canonicalize_step_file(const std::filesystem::path& path) {
         }
         e.text = src.substr(start, i - start);
         ++i;  // ';'
+        // NEXT_ASSEMBLY_USAGE_OCCURRENCE's id is a process-wide counter in OCCT (it keeps
+        // counting across writes): replaced by a marker here, renumbered in output order.
+        if (const size_t kw = e.text.find("NEXT_ASSEMBLY_USAGE_OCCURRENCE('"); kw != std::string::npos) {
+            const size_t b = kw + 32, q = e.text.find('\'', b);
+            if (q != std::string::npos) {
+                e.text.replace(b, q - b, kNauoMarker);
+                for (auto& sp : e.ref_spans)
+                    if (sp.first > b) {
+                        sp.first = sp.first - (q - b) + kNauoMarker.size();
+                        sp.second = sp.second - (q - b) + kNauoMarker.size();
+                    }
+            }
+        }
         e.unordered_items = is_unordered_set_type(e.text);
         index.emplace(id, static_cast<uint32_t>(ents.size()));
         ents.push_back(std::move(e));
@@ -220,8 +236,10 @@ void canonicalize_step_file(const std::filesystem::path& path) {
     out.reserve(src.size() + src.size() / 16);
     out += head;
     out += '\n';
+    uint64_t nauo = 0;
     for (uint32_t k : order) {
         const Entity& e = ents[k];
+        const size_t entity_start = out.size();
         out += '#';
         out += std::to_string(new_id[k]);
         out += " =";
@@ -234,6 +252,8 @@ void canonicalize_step_file(const std::filesystem::path& path) {
         }
         out.append(e.text, pos, std::string::npos);
         out += ";\n";
+        if (const size_t m = out.find(kNauoMarker, entity_start); m != std::string::npos)
+            out.replace(m, kNauoMarker.size(), std::to_string(++nauo));
     }
     out += tail;
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
