@@ -1,0 +1,119 @@
+# STEP/IGES import end-to-end on every file of ../shared/corpus, read in place, through the
+# real CLI (tests/scripts/step_iges_check.py):
+#  * `cad2sg info --json --validate`: part (instance) and unique-mesh counts against what
+#    OpenCASCADE's XDE reports (corpus README: as1-oc-214-mat 18 of 5, as1_motor 35 of 22,
+#    trj4_pm2 32 of 13, bug31670_russian 17 of 8, bug24283 one sphere placed twice), world
+#    bounds in metres, what was skipped, reader warnings on damaged files;
+#  * the main job on the assemblies: report counts, one glTF mesh per unique part, the
+#    Khronos validator with and without --draco, the glb read back;
+#  * bad inputs: exit 2, the file and what is wrong on stderr, nothing written.
+# Variables: CAD2SG_CORPUS_DIR, CAD2SG_E2E_OUT, CAD2SG_GLTF_VALIDATOR, PYTHON3.
+find_program(CAD2SG_NODE node)
+set(_si_py ${PROJECT_SOURCE_DIR}/tests/scripts/step_iges_check.py)
+set(_si_out ${CAD2SG_E2E_OUT}/step_iges)
+file(MAKE_DIRECTORY ${_si_out})
+set(_si_c ${CAD2SG_CORPUS_DIR})
+
+# file | parts | meshes | extra checks (";"-free, space separated)
+set(_si_files
+  "step/as1-oc-214-mat.stp|18|5|--bounds -0.01,0,-0.004,0.19,0.15,0.08 --tol 1e-5"
+  "step/trj6_as1-ec-214.stp|18|5|--bounds -0.01,0,-0.004,0.19,0.15,0.08 --tol 1e-5"
+  "step/as1_motor.step|35|22|--bounds -159,-50,-74,50,45,114.9 --tol 0.01 --max-seconds 20"
+  "step/trj4_pm2-ec-214.stp|32|13|--bounds -0.136,-0.2232,-0.073,0.0099,0.0019,0.0871 --tol 1e-3"
+  "step/bug31670_russian.stp|17|8|--bounds 0.0166,0.1287,-0.0013,0.2446,0.2349,0.261 --tol 1e-3"
+  "step/bug24283_spheres.stp|2|1|"
+  "step/bug25381_test_assembly_invisible.step|7|4|--note invisible_items=2"
+  "step/bug25169_box-openshell.stp|1|1|--bounds -0.01,-0.01,-0.01,0.01,0.01,0.01 --tol 1e-6"
+  "step/bug28366_fuselage.stp|1|1|"
+  "step/bug28414_bug_toroidal_surface.stp|1|1|"
+  "step/bug29715_slow.stp|1|1|--max-seconds 20"
+  "step/bug32314_corrupted.stp|12|12|--count-min syntax_errors=5 --count-min unresolved_references=65"
+  "step/ec_soapbox-A.stp|1|1|"
+  "step/ec_turbine-A.stp|1|1|"
+  "step/linkrods.step|1|1|"
+  "step/r0901_ec.stp|1|1|"
+  "step/screw.step|1|1|"
+  "step/trj6_b1-ec-214.stp|1|1|"
+  "step/trj7_k1-ec-214.stp|1|1|"
+  "iges/BIGES.igs|1|1|"
+  "iges/bad_header.igs|1|1|--bounds 0.0381,0,0.1524,0.1778,0.1529,0.3665 --tol 1e-3"
+  "iges/bearing.iges|1|1|"
+  "iges/bug22566_test_Bad.igs|9|9|"
+  "iges/hammer.iges|1|1|"
+  "iges/occ22470.igs|1|1|")
+foreach(entry ${_si_files})
+  string(REPLACE "|" ";" _p "${entry}")
+  list(GET _p 0 _file)
+  list(GET _p 1 _parts)
+  list(GET _p 2 _meshes)
+  list(GET _p 3 _extra)
+  separate_arguments(_extra UNIX_COMMAND "${_extra}")
+  get_filename_component(_name ${_file} NAME_WE)
+  add_test(NAME step_iges_info_${_name}
+           COMMAND ${PYTHON3} ${_si_py} info $<TARGET_FILE:cad2sg> ${_si_c}/${_file} ${_parts} ${_meshes} ${_extra})
+  set_tests_properties(step_iges_info_${_name} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120)
+endforeach()
+
+# BRepMesh never returns on this spring (the stock `incmesh` neither): the watchdog abandons
+# the stuck meshing, retries 10x coarser and keeps what it got (6 s deadline for the test).
+add_test(NAME step_iges_info_bug22869_Spring_no_hang
+         COMMAND ${PYTHON3} ${_si_py} info $<TARGET_FILE:cad2sg> ${_si_c}/iges/bug22869_Spring.igs 1 1
+                 --note tessellation_abandoned=1 --max-seconds 60)
+set_tests_properties(step_iges_info_bug22869_Spring_no_hang PROPERTIES LABELS "e2e;step_iges"
+                     TIMEOUT 120 ENVIRONMENT "CAD2SG_TESSELLATION_TIMEOUT=6")
+
+# The main job, the validator (with and without Draco) and the read-back.
+set(_si_convert
+  "step/as1-oc-214-mat.stp|18|5"
+  "step/as1_motor.step|35|22"
+  "step/trj4_pm2-ec-214.stp|32|13"
+  "step/bug31670_russian.stp|17|8"
+  "step/bug24283_spheres.stp|2|1"
+  "iges/bad_header.igs|1|1"
+  "iges/bearing.iges|1|1")
+foreach(entry ${_si_convert})
+  string(REPLACE "|" ";" _p "${entry}")
+  list(GET _p 0 _file)
+  list(GET _p 1 _parts)
+  list(GET _p 2 _meshes)
+  get_filename_component(_name ${_file} NAME_WE)
+  foreach(variant plain draco)
+    set(_args)
+    if(variant STREQUAL "draco")
+      set(_args --draco)
+    endif()
+    set(_glb ${_si_out}/${_name}-${variant}.glb)
+    set(_t step_iges_convert_${_name}_${variant})
+    add_test(NAME ${_t}
+             COMMAND ${PYTHON3} ${_si_py} convert $<TARGET_FILE:cad2sg> ${_si_c}/${_file} ${_glb} ${_parts} ${_meshes} ${_args})
+    set_tests_properties(${_t} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120
+                         SKIP_RETURN_CODE 77 FIXTURES_SETUP ${_t})
+    if(CAD2SG_NODE)
+      add_test(NAME ${_t}_validate COMMAND ${CAD2SG_NODE} ${CAD2SG_GLTF_VALIDATOR} ${_glb})
+      # validator exit code 2 = gltf-validator not installed: a skip, not a pass.
+      set_tests_properties(${_t}_validate PROPERTIES FIXTURES_REQUIRED ${_t}
+                           SKIP_RETURN_CODE 2 LABELS "e2e;step_iges")
+    endif()
+  endforeach()
+endforeach()
+
+# Bad inputs: generated ones and the AP242 tessellated corpus files.
+add_test(NAME step_iges_make_bad COMMAND ${PYTHON3} ${_si_py} make-bad ${_si_c} ${_si_out}/bad)
+set_tests_properties(step_iges_make_bad PROPERTIES FIXTURES_SETUP step_iges_bad LABELS "e2e;step_iges")
+set(_si_bad
+  "truncated|${_si_out}/bad/truncated.stp|truncated: no END-ISO-10303-21"
+  "garbage|${_si_out}/bad/garbage.stp|not a STEP file"
+  "nogeometry|${_si_out}/bad/nogeometry.stp|no geometry"
+  "truncated_iges|${_si_out}/bad/truncated.igs|truncated: no Terminate section"
+  "nist_ap242|${_si_c}/step/nist_ftc_08_asme1_ap242-2.stp|tessellated AP242 geometry is not supported"
+  "tetrahedron_ap242|${_si_c}/step/tessellated_tetrahedron_ap242.step|tessellated AP242 geometry is not supported")
+foreach(entry ${_si_bad})
+  string(REPLACE "|" ";" _p "${entry}")
+  list(GET _p 0 _name)
+  list(GET _p 1 _file)
+  list(GET _p 2 _text)
+  add_test(NAME step_iges_bad_${_name}
+           COMMAND ${PYTHON3} ${_si_py} bad $<TARGET_FILE:cad2sg> ${_file} ${_si_out}/bad/out-${_name}.glb "${_text}")
+  set_tests_properties(step_iges_bad_${_name} PROPERTIES FIXTURES_REQUIRED step_iges_bad
+                       LABELS "e2e;step_iges" TIMEOUT 60)
+endforeach()

@@ -1,0 +1,188 @@
+#!/usr/bin/env python3
+"""End-to-end checks of the STEP/IGES importers through the real cad2sg CLI.
+
+  info    CAD2SG FILE PARTS MESHES [--bounds x0,y0,z0,x1,y1,z1 --tol T] [--note K=V]
+          [--count-min K=V] [--max-seconds S]
+      `cad2sg info FILE --json`: exit 0, part (instance) and unique-mesh counts, world bounds
+      within T metres, notes (what was skipped) and report counts.
+  convert CAD2SG FILE OUT.glb PARTS MESHES [extra cad2sg args]
+      the main job with --json: exit 0, the report's counts, the glb exists; then the glb is
+      read back with `cad2sg info` and must give the same part and mesh counts (exit 77 =
+      skipped when no glTF importer is built).
+  bad     CAD2SG FILE OUT.glb TEXT
+      the main job must exit 2 with TEXT and the file's name on stderr, and leave nothing at
+      OUT.glb nor any temporary beside it.
+"""
+import json
+import os
+import subprocess
+import sys
+import time
+
+
+def fail(msg):
+    print("FAIL: " + msg)
+    sys.exit(1)
+
+
+def run(cmd, env=None):
+    t0 = time.time()
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+    return p, time.time() - t0
+
+
+def parse_opts(args):
+    opts = {"notes": {}, "count_min": {}, "bounds": None, "tol": 1e-4, "max_seconds": None,
+            "extra": []}
+    i = 0
+    while i < len(args):
+        a = args[i]
+        if a == "--bounds":
+            opts["bounds"] = [float(v) for v in args[i + 1].split(",")]
+            i += 2
+        elif a == "--tol":
+            opts["tol"] = float(args[i + 1])
+            i += 2
+        elif a == "--note":
+            k, v = args[i + 1].split("=")
+            opts["notes"][k] = int(v)
+            i += 2
+        elif a == "--count-min":
+            k, v = args[i + 1].split("=")
+            opts["count_min"][k] = int(v)
+            i += 2
+        elif a == "--max-seconds":
+            opts["max_seconds"] = float(args[i + 1])
+            i += 2
+        else:
+            opts["extra"].append(a)
+            i += 1
+    return opts
+
+
+def check_info(cad2sg, path, parts, meshes, opts):
+    p, secs = run([cad2sg, "info", path, "--json", "--validate"] + opts["extra"])
+    if p.returncode != 0:
+        fail(f"info exited {p.returncode}: {p.stderr.strip()[-400:]}")
+    try:
+        j = json.loads(p.stdout)
+    except json.JSONDecodeError as e:
+        fail(f"info --json printed something that is not JSON ({e}): {p.stdout[:200]!r}")
+    if j.get("parts") != parts:
+        fail(f"parts: expected {parts}, got {j.get('parts')}")
+    if j.get("meshes") != meshes:
+        fail(f"unique meshes: expected {meshes}, got {j.get('meshes')}")
+    if j.get("valid") is False:
+        fail(f"scene invalid: {j.get('problems')}")
+    if opts["bounds"]:
+        b = j["bounds"]["min"] + j["bounds"]["max"]
+        for got, want in zip(b, opts["bounds"]):
+            if abs(got - want) > opts["tol"]:
+                fail(f"bounds {b} differ from {opts['bounds']} by more than {opts['tol']} m")
+    skipped = j.get("skipped", {})
+    for k, v in opts["notes"].items():
+        if skipped.get(k, 0) != v:
+            fail(f"note {k}: expected {v}, got {skipped.get(k, 0)} (all: {skipped})")
+    counts = j["import"]["counts"]
+    for k, v in opts["count_min"].items():
+        if counts.get(k, 0) < v:
+            fail(f"report count {k}: expected at least {v}, got {counts.get(k, 0)}")
+    for name in j.get("names", []):
+        if "=>" in name or "\r" in name or "\n" in name:
+            fail(f"bad node name {name!r}")
+    if opts["max_seconds"] and secs > opts["max_seconds"]:
+        fail(f"took {secs:.1f} s, limit {opts['max_seconds']} s")
+    print(f"ok {os.path.basename(path)}: {parts} parts, {meshes} meshes, "
+          f"{j.get('triangles')} triangles, {secs:.1f} s")
+
+
+def check_convert(cad2sg, path, out, parts, meshes, extra):
+    report = out + ".json"
+    for f in (out, report):
+        if os.path.exists(f):
+            os.remove(f)
+    p, secs = run([cad2sg, path, "-o", out, "--json", report] + extra)
+    if p.returncode != 0:
+        fail(f"main job exited {p.returncode}: {p.stderr.strip()[-400:]}")
+    if not os.path.isfile(out) or os.path.getsize(out) == 0:
+        fail(f"no output at {out}")
+    r = json.load(open(report))
+    if r.get("instances", r.get("parts")) != parts:
+        fail(f"report instances: expected {parts}, got {r.get('instances')}")
+    if r.get("meshes") != meshes:
+        fail(f"report meshes: expected {meshes}, got {r.get('meshes')}")
+    g = r.get("gltf", {})
+    if g and g.get("meshes") != meshes:
+        fail(f"glTF meshes: expected {meshes} (one per unique part), got {g.get('meshes')}")
+    print(f"ok {os.path.basename(path)} -> {os.path.basename(out)} "
+          f"({os.path.getsize(out)} bytes, {secs:.1f} s)")
+    back, _ = run([cad2sg, "info", out, "--json"])
+    if back.returncode != 0:
+        if "unknown file format" in back.stderr or "not supported" in back.stderr:
+            print("skip read-back: no glTF importer in this build")
+            sys.exit(77)
+        fail(f"reading the glb back failed: {back.stderr.strip()[-300:]}")
+    j = json.loads(back.stdout)
+    if j.get("parts") != parts or j.get("meshes") != meshes:
+        fail(f"glb read back: {j.get('parts')} parts / {j.get('meshes')} meshes, "
+             f"expected {parts} / {meshes}")
+    print(f"ok read back: {parts} parts, {meshes} meshes")
+
+
+def check_bad(cad2sg, path, out, text):
+    if os.path.exists(out):
+        os.remove(out)
+    env = dict(os.environ)
+    env.setdefault("CAD2SG_TESSELLATION_TIMEOUT", "5")
+    p, secs = run([cad2sg, path, "-o", out], env=env)
+    if p.returncode != 2:
+        fail(f"expected exit 2, got {p.returncode}; stderr: {p.stderr.strip()[-300:]}")
+    err = p.stderr
+    if text not in err:
+        fail(f"expected {text!r} on stderr, got: {err.strip()[-400:]}")
+    if os.path.basename(path) not in err:
+        fail(f"the message does not name the file: {err.strip()[-300:]}")
+    if len([l for l in err.splitlines() if l.strip()]) > 5:
+        fail(f"expected one clear line, got:\n{err}")
+    if os.path.exists(out):
+        fail(f"output {out} was left behind")
+    d = os.path.dirname(out) or "."
+    base = os.path.basename(out)
+    left = [f for f in os.listdir(d) if f.startswith(base) and f != base]
+    if left:
+        fail(f"temporaries left behind: {left}")
+    print(f"ok {os.path.basename(path)}: exit 2, {text!r}, nothing written ({secs:.1f} s)")
+
+
+def main():
+    if len(sys.argv) < 4:
+        print(__doc__)
+        sys.exit(2)
+    mode, cad2sg, path = sys.argv[1], sys.argv[2], sys.argv[3]
+    if mode == "info":
+        check_info(cad2sg, path, int(sys.argv[4]), int(sys.argv[5]), parse_opts(sys.argv[6:]))
+    elif mode == "convert":
+        check_convert(cad2sg, path, sys.argv[4], int(sys.argv[5]), int(sys.argv[6]), sys.argv[7:])
+    elif mode == "bad":
+        check_bad(cad2sg, path, sys.argv[4], sys.argv[5])
+    elif mode == "make-bad":
+        # path = output directory: generated bad inputs.
+        os.makedirs(path, exist_ok=True)
+        src = open(os.path.join(cad2sg, "step", "as1-oc-214-mat.stp"), "rb").read()
+        open(os.path.join(path, "truncated.stp"), "wb").write(src[: len(src) // 2])
+        open(os.path.join(path, "garbage.stp"), "wb").write(bytes((i * 7919 + 13) & 0xFF
+                                                                  for i in range(20000)))
+        open(os.path.join(path, "nogeometry.stp"), "w").write(
+            "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n"
+            "FILE_NAME('x','2024-01-01',(''),(''),'','','');\n"
+            "FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n"
+            "#1=CARTESIAN_POINT('',(0.,0.,0.));\nENDSEC;\nEND-ISO-10303-21;\n")
+        ig = open(os.path.join(cad2sg, "iges", "BIGES.igs"), "rb").read()
+        open(os.path.join(path, "truncated.igs"), "wb").write(ig[: len(ig) // 2])
+        print("ok made bad inputs in " + path)
+    else:
+        fail("unknown mode " + mode)
+
+
+if __name__ == "__main__":
+    main()
