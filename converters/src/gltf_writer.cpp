@@ -41,6 +41,7 @@ namespace {
 constexpr int kArrayBuffer = TINYGLTF_TARGET_ARRAY_BUFFER;                  // 34962
 constexpr int kElementArrayBuffer = TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER;   // 34963
 constexpr const char* kDracoExt = "KHR_draco_mesh_compression";
+constexpr const char* kLodExt = "MSFT_lod";
 /// glb chunk lengths are uint32; keep a margin for the JSON chunk and headers.
 constexpr size_t kMaxBufferBytes = 0xFFFFFFFFull - (64u << 20);
 
@@ -210,6 +211,7 @@ public:
             if (mesh_id >= 0 && static_cast<size_t>(mesh_id) < scene_.meshes.size())
                 g.mesh = mesh_for(static_cast<size_t>(mesh_id), scene_.material_override[i]);
         }
+        add_lod_nodes();
         if (non_trs)
             spdlog::warn("glTF: {} node transform(s) with shear written as matrices", non_trs);
         if (repaired_normals_)
@@ -262,6 +264,41 @@ private:
         const int idx = static_cast<int>(model_.meshes.size() - 1);
         variants_.emplace(key, idx);
         return idx;
+    }
+
+    /// Scene::mesh_lods as MSFT_lod: each geometry node whose mesh has coarser versions gets
+    /// `extensions.MSFT_lod.ids`, naming one extra node per level (finest first) that copies
+    /// the node's transform and draws the coarser mesh. Per the extension, those nodes are
+    /// not children of any node: a viewer without MSFT_lod draws the full-detail mesh.
+    void add_lod_nodes() {
+        if (scene_.mesh_lods.size() != scene_.meshes.size()) return;
+        const size_t n = scene_.node_count();
+        bool any = false;
+        for (size_t i = 0; i < n; ++i) {
+            const int32_t mesh_id = scene_.mesh[i];
+            if (mesh_id < 0 || model_.nodes[i].mesh < 0) continue;
+            const auto& lods = scene_.mesh_lods[static_cast<size_t>(mesh_id)];
+            if (lods.empty()) continue;
+            tinygltf::Value::Array ids;
+            for (size_t k = 0; k < lods.size(); ++k) {
+                const int32_t l = lods[k];
+                if (l < 0 || static_cast<size_t>(l) >= scene_.meshes.size()) continue;
+                const int gm = mesh_for(static_cast<size_t>(l), scene_.material_override[i]);
+                if (gm < 0) continue;
+                tinygltf::Node lod = model_.nodes[i];
+                lod.children.clear();
+                lod.mesh = gm;
+                lod.name = scene_.name[i] + "_lod" + std::to_string(k + 1);
+                model_.nodes.push_back(std::move(lod));
+                ids.emplace_back(static_cast<int>(model_.nodes.size() - 1));
+            }
+            if (ids.empty()) continue;
+            tinygltf::Value::Object ext;
+            ext["ids"] = tinygltf::Value(std::move(ids));
+            model_.nodes[i].extensions[kLodExt] = tinygltf::Value(std::move(ext));
+            any = true;
+        }
+        if (any) model_.extensionsUsed.push_back(kLodExt);
     }
 
     /// glTF's own default material is metallic 1 (renders CAD dark): use a CAD grey instead.
