@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -401,7 +402,9 @@ std::string summarize(const Scene& s) {
         out += std::to_string(m.primitives.size());
         for (size_t k = 0; k < m.indices.size(); ++k) {
             const glm::vec3 p = m.positions[m.indices[k]];
-            out += " " + std::to_string(p.x + s.local[i][3].x) + "," + std::to_string(p.y + s.local[i][3].y);
+            char buf[64];
+            std::snprintf(buf, sizeof buf, " %.6f,%.6f", p.x + s.local[i][3].x, p.y + s.local[i][3].y);
+            out += buf;
         }
         out += "\n";
     }
