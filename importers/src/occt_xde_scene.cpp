@@ -591,6 +591,11 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         const std::string path =
             item.parent_path.empty() ? entry : item.parent_path + "/" + entry;
         std::string name = label_name(ref);
+        // CAD systems that leave occurrences unnamed write the NAUO entity's own id
+        // ("NAUO12"): the product name says more.
+        if (name.size() > 4 && name.compare(0, 4, "NAUO") == 0 &&
+            std::all_of(name.begin() + 4, name.end(), [](char c) { return c >= '0' && c <= '9'; }))
+            name.clear();
         if (name.empty()) name = label_name(def);
 
         std::optional<Quantity_ColorRGBA> color = label_color(ct, vt, ref);

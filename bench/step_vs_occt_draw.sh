@@ -1,0 +1,55 @@
+#!/bin/bash
+# cad2sg's main job vs the stock OpenCASCADE pipeline (Debian's occt-draw) on the corpus
+# assemblies at the same absolute linear deflection (model units, mm here) and 20 degrees.
+# Prints per tool: wall time per stage, peak RSS (/usr/bin/time -v), triangles, output size,
+# and the ratios. Not a test.
+#   bench/step_vs_occt_draw.sh [CAD2SG] [DEFLECTION] [FILES...]
+set -euo pipefail
+CAD2SG=${1:-build-step/cli/cad2sg}; shift || true
+DEFL=${1:-1.0}; shift || true
+CORPUS=${CAD2SG_CORPUS_DIR:-$(dirname "$0")/../../shared/corpus}
+FILES=("$@")
+[ ${#FILES[@]} -eq 0 ] && FILES=("$CORPUS/step/as1-oc-214-mat.stp" "$CORPUS/step/as1_motor.step" \
+                              "$CORPUS/step/trj4_pm2-ec-214.stp" "$CORPUS/step/bug31670_russian.stp")
+OUT=$(mktemp -d /tmp/cad2sg-bench.XXXXXX)
+printf "| file | tool | read s | mesh s | write s | total s | peak MB | triangles | output KB |\n"
+printf "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
+for f in "${FILES[@]}"; do
+  n=$(basename "$f"); n=${n%.*}
+  # --- stock pipeline
+  cat > "$OUT/$n.tcl" <<TCL
+pload XDE MODELING VISUALIZATION OCAFKERNEL
+set t0 [clock milliseconds]
+ReadStep D $f
+XGetOneShape s D
+set t1 [clock milliseconds]
+incmesh s $DEFL -a 20 -parallel 1
+set t2 [clock milliseconds]
+WriteGltf D $OUT/$n-occt.glb
+set t3 [clock milliseconds]
+set tri [trinfo s]
+regexp {([0-9]+) triangles} \$tri -> ntri
+puts "BENCH [expr (\$t1-\$t0)/1000.0] [expr (\$t2-\$t1)/1000.0] [expr (\$t3-\$t2)/1000.0] \$ntri"
+exit
+TCL
+  /usr/bin/time -v -o "$OUT/$n-occt.time" occt-draw -b -f "$OUT/$n.tcl" > "$OUT/$n-occt.log" 2>&1 || true
+  read -r _ r m w tri < <(grep '^BENCH' "$OUT/$n-occt.log" || echo "BENCH 0 0 0 0")
+  wall=$(awk -F': ' '/Elapsed \(wall/ {split($2,a,":"); print (length(a)==3? a[1]*3600+a[2]*60+a[3] : a[1]*60+a[2])}' "$OUT/$n-occt.time")
+  rss=$(awk -F': ' '/Maximum resident/ {printf "%.0f", $2/1024}' "$OUT/$n-occt.time")
+  size=$(( $(stat -c %s "$OUT/$n-occt.glb" 2>/dev/null || echo 0) / 1024 ))
+  printf "| %s | occt-draw | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$r" "$m" "$w" "$wall" "$rss" "$tri" "$size"
+  o_wall=$wall; o_size=$size
+  # --- cad2sg (plain, then Draco)
+  for variant in plain draco; do
+    extra=(); [ $variant = draco ] && extra=(--draco)
+    /usr/bin/time -v -o "$OUT/$n-$variant.time" "$CAD2SG" "$f" -o "$OUT/$n-$variant.glb" \
+        --deflection "$DEFL" --angular 20 --json "$OUT/$n-$variant.json" "${extra[@]}" > /dev/null 2>&1
+    read -r r m w tri < <(python3 -c "import json;j=json.load(open('$OUT/$n-$variant.json'));i=j['import'];print(round(i['read_seconds'],2),round(i['tessellate_seconds'],2),round(j['seconds']['write'],2),j['triangles'])")
+    wall=$(awk -F': ' '/Elapsed \(wall/ {split($2,a,":"); print (length(a)==3? a[1]*3600+a[2]*60+a[3] : a[1]*60+a[2])}' "$OUT/$n-$variant.time")
+    rss=$(awk -F': ' '/Maximum resident/ {printf "%.0f", $2/1024}' "$OUT/$n-$variant.time")
+    size=$(( $(stat -c %s "$OUT/$n-$variant.glb") / 1024 ))
+    printf "| %s | cad2sg %s | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$variant" "$r" "$m" "$w" "$wall" "$rss" "$tri" "$size"
+    python3 -c "print('|  | ratio occt/cad2sg $variant | | | | %.2fx | | | %.2fx |' % ($o_wall/max($wall,1e-3), $o_size/max($size,1)))"
+  done
+done
+echo "(outputs in $OUT)"
