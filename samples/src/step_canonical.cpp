@@ -4,14 +4,23 @@
 // STEPCAFControl_Writer::WriteColors) in an order that follows hash maps keyed by shape
 // pointers, so two runs over the same document give different entity numbers. The samples must
 // be byte-identical for a seed, so the DATA section is renumbered here by content alone:
-//  1. every entity gets a structural hash (its text with each reference replaced by the
-//     referenced entity's hash), computed iteratively in post-order;
-//  2. lists known to be unordered sets (the items of a shape or presentation representation:
-//     placements and styled items, whose order carries no meaning) are sorted by those hashes;
-//  3. entities are renumbered in pre-order from the roots (entities nobody references),
-//     roots sorted by hash, children in the order they appear in the text.
-// Equal hashes mean equal subtrees. Known gap: two distinct but equal subtrees (two products
-// with identical geometry) referenced from elsewhere can still swap numbers between runs.
+//  1. every entity gets a structural ("down") hash: its text with each reference replaced by
+//     the referenced entity's down hash, computed iteratively in post-order. Equal down hashes
+//     mean equal subtrees;
+//  2. the down hashes are refined by colour refinement (1-dimensional Weisfeiler-Leman):
+//     each round, an entity's colour absorbs its children's and its referrers' colours (with
+//     the position of each reference), until a round splits no class. Two products with
+//     identical geometry have equal down hashes, but their entities get different colours as
+//     soon as anything connected to them differs (a name, a color, a placement), however
+//     indirectly (a SHAPE_REPRESENTATION_RELATIONSHIP tells two equal shapes apart only
+//     through the named product on its other side). So which of two equal solids a
+//     STYLED_ITEM points at no longer follows OCCT's internal order;
+//  3. lists known to be unordered sets (the items of a shape or presentation representation:
+//     placements and styled items, whose order carries no meaning) are sorted by colour;
+//  4. entities are renumbered in pre-order from the roots (entities nobody references),
+//     roots sorted by colour, children in the order they appear in the text.
+// Remaining ties are entities that no hash can tell apart (equal subtrees in equal contexts):
+// swapping them gives the same text.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -34,7 +43,7 @@ struct Entity {
     std::string text;                                 // between '=' and ';'
     std::vector<std::pair<size_t, size_t>> ref_spans;  // [begin, end) of "#123" in text
     std::vector<uint32_t> refs;                        // entity indices, same order
-    uint64_t hash = 0;
+    uint64_t hash = 0;  // down: the subtree
     bool unordered_items = false;  // refs except the last form an unordered set
 };
 
@@ -97,29 +106,43 @@ void canonicalize_step_file(const std::filesystem::path& path) {
         ++i;
         Entity e;
         e.id = id;
-        bool in_str = false;
-        const size_t start = i;
+        // The text is kept without OCCT's line breaks and indentation (they fall where the
+        // original entity numbers' digits put them, so they would leak the original order into
+        // the hashes); one space is kept only where it separates two word characters.
+        auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.'; };
+        bool in_str = false, gap = false;
         while (i < n) {
             const char c = src[i];
             if (in_str) {
+                e.text += c;
                 if (c == '\'') {
-                    if (i + 1 < n && src[i + 1] == '\'') ++i;
+                    if (i + 1 < n && src[i + 1] == '\'') e.text += src[++i];
                     else in_str = false;
                 }
-            } else if (c == '\'') {
+                ++i;
+                continue;
+            }
+            if (std::isspace(static_cast<unsigned char>(c))) {
+                gap = true;
+                ++i;
+                continue;
+            }
+            if (c == ';') break;
+            if (gap && !e.text.empty() && word(e.text.back()) && word(c)) e.text += ' ';
+            gap = false;
+            if (c == '\'') {
                 in_str = true;
-            } else if (c == ';') {
-                break;
             } else if (c == '#') {
                 size_t j = i + 1;
                 while (j < n && std::isdigit(static_cast<unsigned char>(src[j]))) ++j;
-                e.ref_spans.emplace_back(i - start, j - start);
+                e.ref_spans.emplace_back(e.text.size(), e.text.size() + (j - i));
+                e.text.append(src, i, j - i);
                 i = j;
                 continue;
             }
+            e.text += c;
             ++i;
         }
-        e.text = src.substr(start, i - start);
         ++i;  // ';'
         // NEXT_ASSEMBLY_USAGE_OCCURRENCE's id is a process-wide counter in OCCT (it keeps
         // counting across writes): replaced by a marker here, renumbered in output order.
@@ -153,6 +176,8 @@ void canonicalize_step_file(const std::filesystem::path& path) {
 
     // 1. Structural hashes, post-order with an explicit stack (0 new, 1 open, 2 done).
     std::vector<uint8_t> state(ents.size(), 0);
+    std::vector<uint32_t> post;  // children before parents
+    post.reserve(ents.size());
     for (uint32_t r = 0; r < ents.size(); ++r) {
         if (state[r]) continue;
         std::vector<std::pair<uint32_t, size_t>> stack{{r, 0}};
@@ -201,16 +226,92 @@ void canonicalize_step_file(const std::filesystem::path& path) {
             h = fnv(h, e.text.data() + pos, e.text.size() - pos);
             e.hash = h;
             state[cur] = 2;
+            post.push_back(cur);
             stack.pop_back();
         }
     }
 
-    // 3. Pre-order numbering from the roots sorted by hash.
+    // 2. Context colors: colour refinement (1-dimensional Weisfeiler-Leman) over references in
+    // both directions, starting from the down hashes. Each round, an entity's colour becomes a
+    // hash of its colour, its children's colours (in order; the items of an unordered list as
+    // a sorted multiset) and the sorted multiset of (referrer's colour, position). Classes
+    // only split; the first round that splits none is the fixpoint. Entities alone in their
+    // class keep their colour (it is unique already), so late rounds touch only the ties.
+    const size_t ne = ents.size();
+    auto in_set = [](const Entity& e, size_t r) {
+        return e.unordered_items && e.refs.size() > 2 && r + 1 < e.refs.size();
+    };
+    std::vector<uint32_t> in_begin(ne + 1, 0);
+    for (const auto& e : ents)
+        for (uint32_t c : e.refs) ++in_begin[c + 1];
+    for (size_t k = 0; k < ne; ++k) in_begin[k + 1] += in_begin[k];
+    std::vector<std::pair<uint32_t, uint32_t>> in_edges(in_begin[ne]);  // (referrer, position code)
+    {
+        std::vector<uint32_t> fill(in_begin.begin(), in_begin.end() - 1);
+        for (uint32_t k = 0; k < ne; ++k)
+            for (size_t r = 0; r < ents[k].refs.size(); ++r)
+                in_edges[fill[ents[k].refs[r]]++] = {k, in_set(ents[k], r) ? UINT32_MAX : static_cast<uint32_t>(r)};
+    }
+    std::vector<uint64_t> color(ne), next(ne);
+    for (size_t k = 0; k < ne; ++k) color[k] = ents[k].hash;
+    auto count_classes = [](std::vector<uint64_t> v) {
+        std::sort(v.begin(), v.end());
+        return static_cast<size_t>(std::unique(v.begin(), v.end()) - v.begin());
+    };
+    size_t classes = count_classes(color);
+    std::vector<char> tied(ne, 0);
+    int rounds = 0;
+    std::vector<uint64_t> buf;
+    while (classes < ne) {
+        {  // which entities share their colour
+            std::unordered_map<uint64_t, uint32_t> n;
+            n.reserve(ne);
+            for (uint64_t c : color) ++n[c];
+            for (size_t k = 0; k < ne; ++k) tied[k] = n[color[k]] > 1;
+        }
+        for (size_t k = 0; k < ne; ++k) {
+            if (!tied[k]) {
+                next[k] = color[k];
+                continue;
+            }
+            const Entity& e = ents[k];
+            uint64_t h = mix(1469598103934665603ull, color[k]);
+            buf.clear();
+            for (size_t r = 0; r < e.refs.size(); ++r) {
+                if (in_set(e, r)) buf.push_back(color[e.refs[r]]);
+                else h = mix(mix(h, r), color[e.refs[r]]);
+            }
+            std::sort(buf.begin(), buf.end());
+            for (uint64_t v : buf) h = mix(h, v);
+            h = mix(h, UINT64_MAX);
+            buf.clear();
+            for (uint32_t q = in_begin[k]; q < in_begin[k + 1]; ++q)
+                buf.push_back(mix(color[in_edges[q].first], in_edges[q].second));
+            std::sort(buf.begin(), buf.end());
+            for (uint64_t v : buf) h = mix(h, v);
+            next[k] = h;
+        }
+        color.swap(next);
+        ++rounds;
+        const size_t now = count_classes(color);
+        if (now == classes) break;
+        classes = now;
+    }
+    spdlog::debug("samples: canonical order: {} entities, {} classes after {} refinement rounds", ne,
+                  classes, rounds);
+    auto less = [&](uint32_t a, uint32_t b) { return color[a] < color[b]; };
+    // 3. Unordered item lists in colour order; the trailing context stays last; ref_spans keep
+    // their text positions.
+    for (auto& e : ents) {
+        if (!e.unordered_items || e.refs.size() <= 2) continue;
+        std::stable_sort(e.refs.begin(), e.refs.end() - 1, less);
+    }
+
+    // 4. Pre-order numbering from the roots sorted by colour.
     std::vector<uint32_t> roots;
     for (uint32_t k = 0; k < ents.size(); ++k)
         if (!referenced[k]) roots.push_back(k);
-    std::stable_sort(roots.begin(), roots.end(),
-                     [&](uint32_t a, uint32_t b) { return ents[a].hash < ents[b].hash; });
+    std::stable_sort(roots.begin(), roots.end(), less);
     std::vector<uint64_t> new_id(ents.size(), 0);
     std::vector<uint32_t> order;
     order.reserve(ents.size());
@@ -237,23 +338,38 @@ void canonicalize_step_file(const std::filesystem::path& path) {
     out += head;
     out += '\n';
     uint64_t nauo = 0;
+    std::string line;
     for (uint32_t k : order) {
         const Entity& e = ents[k];
-        const size_t entity_start = out.size();
-        out += '#';
-        out += std::to_string(new_id[k]);
-        out += " =";
+        line.clear();
+        line += '#';
+        line += std::to_string(new_id[k]);
+        line += " = ";
         size_t pos = 0;
         for (size_t r = 0; r < e.ref_spans.size(); ++r) {
-            out.append(e.text, pos, e.ref_spans[r].first - pos);
-            out += '#';
-            out += std::to_string(new_id[e.refs[r]]);
+            line.append(e.text, pos, e.ref_spans[r].first - pos);
+            line += '#';
+            line += std::to_string(new_id[e.refs[r]]);
             pos = e.ref_spans[r].second;
         }
-        out.append(e.text, pos, std::string::npos);
+        line.append(e.text, pos, std::string::npos);
+        if (const size_t m = line.find(kNauoMarker); m != std::string::npos)
+            line.replace(m, kNauoMarker.size(), std::to_string(++nauo));
+        // Wrapped after a comma outside strings once a line passes 72 columns, as a function of
+        // the canonical text alone.
+        bool in_str = false;
+        size_t col = 0;
+        for (size_t c = 0; c < line.size(); ++c) {
+            const char ch = line[c];
+            out += ch;
+            ++col;
+            if (ch == '\'') in_str = !in_str;  // '' toggles twice: still right
+            else if (ch == ',' && !in_str && col >= 72 && c + 1 < line.size()) {
+                out += "\n  ";
+                col = 2;
+            }
+        }
         out += ";\n";
-        if (const size_t m = out.find(kNauoMarker, entity_start); m != std::string::npos)
-            out.replace(m, kNauoMarker.size(), std::to_string(++nauo));
     }
     out += tail;
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
