@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <vector>
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
@@ -34,22 +35,40 @@ std::string human_bytes(uint64_t b) {
     return fmt::format("{} B", b);
 }
 
+/// `--list`: every sample (or only NAME), with its default scale and part counts. With
+/// `--json`, each entry also has `designed`: the counts at `--scale` (default: the sample's
+/// default scale) and `--seed`, from the generator's model alone (no geometry is built).
 int run_list(const SamplesArgs& a) {
+    std::vector<samples::SampleInfo> which;
+    if (a.name.empty()) which = samples::catalogue();
+    else which.push_back(samples::find_sample(a.name));
     nlohmann::json arr = nlohmann::json::array();
     if (!a.json)
         fmt::print("{:<10} {:>7} {:>12} {:>12}  {}\n", "sample", "default", "parts@def", "parts@1",
                    "description");
-    for (const auto& s : samples::catalogue()) {
+    for (const auto& s : which) {
         const auto at_def = samples::designed_counts(s.name, s.default_scale, a.seed);
         const auto at_one = samples::designed_counts(s.name, 1.0, a.seed);
         if (a.json) {
+            const double scale = a.scale == 0.0 ? s.default_scale : a.scale;
+            const auto at = samples::designed_counts(s.name, scale, a.seed);
+            const auto& b = at.bounds;
             arr.push_back({{"name", s.name},
                            {"description", s.description},
                            {"default_scale", s.default_scale},
                            {"parts_at_default_scale", at_def.parts},
                            {"parts_at_scale_1", at_one.parts},
                            {"unique_parts_at_scale_1", at_one.unique_parts},
-                           {"triangles_at_scale_1", s.triangles_at_scale_1}});
+                           {"triangles_at_scale_1", s.triangles_at_scale_1},
+                           {"designed",
+                            {{"scale", scale},
+                             {"seed", a.seed},
+                             {"parts", at.parts},
+                             {"unique_parts", at.unique_parts},
+                             {"assemblies", at.assemblies},
+                             {"components", at.components},
+                             {"depth", at.depth},
+                             {"bounds", {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}}}}}});
         } else {
             fmt::print("{:<10} {:>7g} {:>12} {:>12}  {}\n", s.name, s.default_scale, at_def.parts,
                        at_one.parts, s.description);
@@ -167,7 +186,9 @@ const bool registered = register_command(
         cmd.add_option("--scale", a->scale,
                        "Multiplies part counts (1 = the thesis's size; default: the sample's default scale)");
         cmd.add_option("--seed", a->seed, "Random seed (same seed, same file)");
-        cmd.add_flag("--list", a->list, "List the samples with default scale and part counts");
+        cmd.add_flag("--list", a->list,
+                     "List the samples (or only NAME) with default scale and part counts; with --json, "
+                     "also the designed counts at --scale/--seed");
         cmd.add_flag("--describe", a->describe,
                      "Generate (to -o or a temporary file), import, and print parts, unique parts, depth, triangles");
         cmd.add_flag("--json", a->json, "Print JSON instead of text");
