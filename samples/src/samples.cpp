@@ -161,8 +161,18 @@ GenerateResult generate(std::string_view name, double scale, uint64_t seed,
         f.close();
         if (!f) throw OutputError(ap.string() + ": cannot write animation JSON");
     }
-    if (anim) anim->commit();
+    // The STEP file first; if the side file then cannot be committed, the STEP file goes too:
+    // on failure nothing is left (a pair is complete or absent).
     step.commit();
+    if (anim) {
+        try {
+            anim->commit();
+        } catch (...) {
+            std::error_code rm;
+            std::filesystem::remove(out, rm);
+            throw;
+        }
+    }
     res.files.push_back(out);
     if (anim) res.files.push_back(anim->target());
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
