@@ -45,6 +45,18 @@ void main() {
 }
 )";
 
+// Counting pass: positions only, every fragment adds 1 (additive blending, no depth test).
+constexpr const char* kCountVertexShader = R"(#version 450 core
+layout(location = 0) in vec3 a_position;
+layout(location = 0) uniform mat4 u_model_view;
+layout(location = 1) uniform mat4 u_projection;
+void main() { gl_Position = u_projection * (u_model_view * vec4(a_position, 1.0)); }
+)";
+constexpr const char* kCountFragmentShader = R"(#version 450 core
+out vec4 o_color;
+void main() { o_color = vec4(1.0); }
+)";
+
 GLuint compile(GLenum type, const char* src) {
     GLuint s = glCreateShader(type);
     glShaderSource(s, 1, &src, nullptr);
@@ -75,7 +87,7 @@ struct Draw {
 
 struct SceneRenderer::Impl {
     const Scene& scene;
-    GLuint program = 0, vao = 0, vbo = 0, ibo = 0;
+    GLuint program = 0, count_program = 0, vao = 0, vbo = 0, ibo = 0;
     std::vector<MeshRange> ranges;
     std::vector<uint8_t> mirrored;  // per node: negative determinant
     std::vector<Draw> draws;
@@ -84,27 +96,38 @@ struct SceneRenderer::Impl {
     explicit Impl(const Scene& s) : scene(s) {}
     ~Impl() {
         if (program) glDeleteProgram(program);
+        if (count_program) glDeleteProgram(count_program);
         if (vao) glDeleteVertexArrays(1, &vao);
         if (vbo) glDeleteBuffers(1, &vbo);
         if (ibo) glDeleteBuffers(1, &ibo);
     }
 
-    void build_program() {
-        const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader);
-        const GLuint fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
-        program = glCreateProgram();
-        glAttachShader(program, vs);
-        glAttachShader(program, fs);
-        glLinkProgram(program);
+    static GLuint link(const char* vsrc, const char* fsrc) {
+        const GLuint vs = compile(GL_VERTEX_SHADER, vsrc);
+        const GLuint fs = compile(GL_FRAGMENT_SHADER, fsrc);
+        const GLuint prog = glCreateProgram();
+        glAttachShader(prog, vs);
+        glAttachShader(prog, fs);
+        glLinkProgram(prog);
         glDeleteShader(vs);
         glDeleteShader(fs);
         GLint ok = 0;
-        glGetProgramiv(program, GL_LINK_STATUS, &ok);
+        glGetProgramiv(prog, GL_LINK_STATUS, &ok);
         if (!ok) {
             char log[2048];
-            glGetProgramInfoLog(program, sizeof log, nullptr, log);
+            glGetProgramInfoLog(prog, sizeof log, nullptr, log);
+            glDeleteProgram(prog);
             throw RenderError(fmt::format("shader link failed: {}", log));
         }
+        return prog;
+    }
+    void build_program() { program = link(kVertexShader, kFragmentShader); }
+
+    /// Camera-relative model-view of `node`: translate by (world - eye) in double, then rotate.
+    glm::dmat4 model_view(uint32_t node, const glm::dmat4& rot, const glm::dvec3& eye) const {
+        glm::dmat4 w = scene.world[node];
+        w[3] = glm::dvec4(glm::dvec3(w[3]) - eye, 1.0);
+        return rot * w;
     }
 
     void upload() {
@@ -242,9 +265,7 @@ DrawCounts SceneRenderer::draw_frame(const FrameContext& f, std::span<const uint
         if (d.node != last_node) {
             last_node = d.node;
             // Camera-relative: translate by (world - eye) in double, then convert.
-            glm::dmat4 w = s.world[d.node];
-            w[3] = glm::dvec4(glm::dvec3(w[3]) - eye, 1.0);
-            const glm::dmat4 mv = rot * w;
+            const glm::dmat4 mv = im.model_view(d.node, rot, eye);
             const glm::mat3 nm = glm::mat3(glm::transpose(glm::inverse(glm::dmat3(mv))));
             glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(mv)));
             glUniformMatrix3fv(2, 1, GL_FALSE, glm::value_ptr(nm));
@@ -286,6 +307,44 @@ DrawCounts SceneRenderer::draw_frame(const FrameContext& f, std::span<const uint
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
     glFrontFace(GL_CCW);
+    return counts;
+}
+
+DrawCounts SceneRenderer::draw_counting(const FrameContext& f, std::span<const uint32_t> parts) {
+    Impl& im = *impl_;
+    const Scene& s = im.scene;
+    if (!im.count_program) im.count_program = Impl::link(kCountVertexShader, kCountFragmentShader);
+    DrawCounts counts;
+    glViewport(0, 0, f.width, f.height);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_BLEND);
+    glBlendEquation(GL_FUNC_ADD);
+    glBlendFunc(GL_ONE, GL_ONE);
+    glUseProgram(im.count_program);
+    glBindVertexArray(im.vao);
+    glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(glm::mat4(f.projection)));
+    const glm::dmat4 rot = view_rotation(f.camera);
+    for (uint32_t node : parts) {
+        const int32_t mi = s.mesh[node];
+        if (mi < 0) continue;
+        const Mesh& m = s.meshes[mi];
+        ++counts.parts;
+        glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(im.model_view(node, rot, f.camera.eye))));
+        const MeshRange& r = im.ranges[mi];
+        for (const Primitive& pr : m.primitives) {
+            if (pr.index_count == 0) continue;
+            glDrawElementsBaseVertex(GL_TRIANGLES, GLsizei(pr.index_count), GL_UNSIGNED_INT,
+                                     reinterpret_cast<const void*>((r.first_index + pr.first_index) * sizeof(uint32_t)),
+                                     r.base_vertex);
+            ++counts.draw_calls;
+            counts.triangles += pr.index_count / 3;
+        }
+    }
+    glDisable(GL_BLEND);
+    glEnable(GL_DEPTH_TEST);
+    glDepthMask(GL_TRUE);
     return counts;
 }
 

@@ -64,6 +64,10 @@ public:
     /// Clears the bound framebuffer (viewport f.width x f.height) and draws `parts`
     /// (Geometry node ids) seen from `f.camera`.
     DrawCounts draw_frame(const FrameContext& f, std::span<const uint32_t> parts);
+    /// Depth-complexity pass: draws `parts` into the bound framebuffer (viewport f.width x
+    /// f.height, not cleared) with the depth test, depth writes and face culling off and
+    /// additive blending, every fragment writing 1.0 to every channel; state restored after.
+    DrawCounts draw_counting(const FrameContext& f, std::span<const uint32_t> parts);
     [[nodiscard]] const RenderSettings& settings() const { return settings_; }
     void set_gl_face_culling(bool on) { settings_.gl_face_culling = on; }
 
