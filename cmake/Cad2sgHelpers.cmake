@@ -38,7 +38,10 @@ function(cad2sg_module_tests name)
   target_compile_definitions(${name}_tests PRIVATE
     CAD2SG_CORPUS_DIR="${CAD2SG_CORPUS_DIR}" CAD2SG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   cad2sg_target_defaults(${name}_tests)
-  gtest_discover_tests(${name}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;${name}")
+  # A list cannot pass through gtest_discover_tests' PROPERTIES (it is split again in the
+  # generated script): "unit" there, the module name as the directory's label.
+  gtest_discover_tests(${name}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  set_property(DIRECTORY APPEND PROPERTY LABELS ${name})
 endfunction()
 
 # The shared corpus of real CAD files, read in place (never copied into the repository).
