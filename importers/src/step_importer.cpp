@@ -196,7 +196,12 @@ private:
             try {
                 spdlog::debug("{}: read in {:.2f} s, unit {}", file, report.read_seconds,
                               report.unit);
-                return build_scene_from_xde(doc, units, file, opt, report);
+                Scene s = build_scene_from_xde(doc, units, file, opt, report);
+                // Mixed files: the B-rep wins; the tessellated parts are only counted.
+                if (Ap242Tessellated::contains_tessellation(path))
+                    if (const int64_t n = Ap242Tessellated::count_items(path); n > 0)
+                        s.notes["tessellated_items_skipped"] = n;
+                return s;
             } catch (const NoGeometryError&) {
                 if (!Ap242Tessellated::contains_tessellation(path)) throw;
             }
