@@ -162,6 +162,17 @@ bool set_transform(tinygltf::Node& n, const glm::dmat4& m) {
     return false;
 }
 
+/// glTF is Y-up: a Z-up scene (STEP, IGES) gets a -90 degree rotation about X on its root,
+/// mapping (x, y, z) to (x, z, -y), so CAD models stand upright in every viewer.
+glm::dmat4 to_gltf_up(const Scene& s) {
+    glm::dmat4 r(1.0);
+    if (s.up_axis == UpAxis::Z) {
+        r[1] = glm::dvec4(0, 0, -1, 0);
+        r[2] = glm::dvec4(0, 1, 0, 0);
+    }
+    return r;
+}
+
 /// Builds the model: owns the per-mesh accessor cache and the variant map.
 class ModelBuilder {
 public:
@@ -197,7 +208,8 @@ public:
         for (size_t i = 0; i < n; ++i) {
             tinygltf::Node& g = model_.nodes[i];
             g.name = scene_.name[i];
-            if (!set_transform(g, scene_.local[i])) ++non_trs;
+            if (!set_transform(g, i == 0 ? to_gltf_up(scene_) * scene_.local[0] : scene_.local[i]))
+                ++non_trs;
             tinygltf::Value::Object extras;
             if (!scene_.source_path[i].empty())
                 extras["source_path"] = tinygltf::Value(scene_.source_path[i]);

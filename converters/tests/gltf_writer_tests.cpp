@@ -284,3 +284,27 @@ TEST(GltfSamples, WriteForValidator) {
         write_gltf(far, fs::path(dir) / (std::string("far_draco") + ext), draco);
     }
 }
+
+TEST(GltfWriter, ZUpSceneStandsUprightInGltfAndReadsBackRotated) {
+    Scene s = test::make_assembly_scene().scene;
+    s.up_axis = UpAxis::Z;
+    const fs::path out = temp_dir() / "zup.glb";
+    write_gltf(s, out);
+    const nlohmann::json j = gltf_json(out);
+    // The root carries the -90 degree rotation about X: quaternion (-sqrt(1/2), 0, 0, sqrt(1/2)).
+    ASSERT_TRUE(j["nodes"][0].contains("rotation"));
+    const auto q = j["nodes"][0]["rotation"];
+    EXPECT_NEAR(q[0].get<double>(), -std::sqrt(0.5), 1e-12);
+    EXPECT_NEAR(q[3].get<double>(), std::sqrt(0.5), 1e-12);
+    const Scene r = read_back(out);
+    EXPECT_EQ(r.node_count(), s.node_count());
+    EXPECT_EQ(r.up_axis, UpAxis::Y);
+    // (x, y, z) in the Z-up scene is (x, z, -y) in the glTF.
+    const Aabb& a = s.world_bounds[0];
+    const Aabb& b = r.world_bounds[0];
+    EXPECT_NEAR(b.min.x, a.min.x, 1e-6);
+    EXPECT_NEAR(b.min.y, a.min.z, 1e-6);
+    EXPECT_NEAR(b.max.y, a.max.z, 1e-6);
+    EXPECT_NEAR(b.min.z, -a.max.y, 1e-6);
+    EXPECT_NEAR(b.max.z, -a.min.y, 1e-6);
+}

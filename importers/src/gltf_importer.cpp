@@ -111,6 +111,10 @@ public:
         Scene s = builder_.build(file_);
         if (root_name_) s.name[0] = *root_name_;
         if (root_source_path_) s.source_path[0] = *root_source_path_;
+        if (root_local_ != glm::dmat4(1.0)) {
+            s.local[0] = root_local_;
+            s.update_world();
+        }
         return s;
     }
 
@@ -683,14 +687,16 @@ private:
                 if (!child[i]) roots.push_back(int64_t(i));
         }
 
-        // One root without mesh or transform (our writer's layout) becomes the Scene root.
+        // One root without a mesh (our writer's layout) becomes the Scene root, keeping its
+        // transform (e.g. the writer's Z-up to Y-up rotation).
         std::vector<std::pair<int64_t, uint32_t>> stack;  // (glTF node, Scene parent)
         std::vector<bool> visited(node_count, false);
         if (roots.size() == 1) {
             const std::string who = "nodes[" + std::to_string(roots[0]) + "]";
             const json& n = array_at("nodes", roots[0], "scenes");
-            if (!n.contains("mesh") && node_matrix(n, who) == glm::dmat4(1.0)) {
+            if (!n.contains("mesh")) {
                 visited[size_t(roots[0])] = true;
+                root_local_ = node_matrix(n, who);
                 root_name_ = get_string(n, "name");
                 if (n.contains("extras") && n["extras"].is_object())
                     root_source_path_ = get_string(n["extras"], "source_path");
@@ -763,6 +769,7 @@ private:
     std::map<int64_t, MeshRef> mesh_refs_;
     std::map<std::string, std::pair<int32_t, std::vector<int32_t>>> geometry_;
     std::optional<std::string> root_name_, root_source_path_;
+    glm::dmat4 root_local_{1.0};
     bool missing_normals_ = false;
 };
 

@@ -65,6 +65,9 @@ Scene import_file(const std::filesystem::path& path, const ImportOptions& opt,
                                    " warning(s), first: " + report.warnings.front());
     }
     if (s.source_file.empty()) s.source_file = file;
+    // STEP and IGES coordinates are Z-up by convention (the stock OpenCASCADE glTF writer
+    // assumes the same); OBJ and glTF are Y-up.
+    if (report.format == "STEP" || report.format == "IGES") s.up_axis = UpAxis::Z;
     return s;
 }
 

@@ -251,7 +251,9 @@ TEST(GltfImporter, DeepNodeChainDoesNotOverflowTheStack) {
     }
     doc["nodes"] = nodes;
     const Scene s = import(write_file("deep.glb", make_glb(doc, triangle_bin())));
-    EXPECT_EQ(s.node_count(), size_t(depth) + 1);
+    // The single mesh-less glTF root becomes the Scene root, keeping its translation.
+    EXPECT_EQ(s.node_count(), size_t(depth));
+    EXPECT_EQ(compute_stats(s).max_depth, uint32_t(depth - 1));
     EXPECT_NEAR(s.world_bounds[0].min.x, depth * 0.001, 1e-6);
 }
 

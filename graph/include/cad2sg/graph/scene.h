@@ -14,6 +14,11 @@
 
 namespace cad2sg {
 
+/// The world's up direction as the source defines it. CAD exchange formats (STEP, IGES) are
+/// Z-up by convention; glTF is Y-up. The Scene keeps the source's coordinates; the glTF writer
+/// adds the rotation to Y-up on the root node, and a viewer picks its default camera up from it.
+enum class UpAxis : uint8_t { Y, Z };
+
 enum class NodeKind : uint8_t {
     Group,      ///< structure only (an assembly, an octree cell); identity or any transform
     Transform,  ///< a placement without geometry of its own
@@ -54,6 +59,7 @@ public:
     /// shown by `cad2sg info`.
     std::map<std::string, int64_t> notes;
     std::string source_file;
+    UpAxis up_axis = UpAxis::Y;
 
     [[nodiscard]] size_t node_count() const { return kind.size(); }
     [[nodiscard]] bool empty() const { return kind.empty(); }
