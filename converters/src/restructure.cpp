@@ -196,6 +196,7 @@ Scene restructure(const Scene& in, const Structure& structure, RestructureReport
     out.mesh_lods = in.mesh_lods;
     out.notes = in.notes;
     out.source_file = in.source_file;
+    out.up_axis = in.up_axis;
     return restructure_impl(in, structure, std::move(out), report);
 }
 
@@ -206,6 +207,7 @@ Scene restructure(Scene&& in, const Structure& structure, RestructureReport* rep
     out.mesh_lods = std::move(in.mesh_lods);
     out.notes = std::move(in.notes);
     out.source_file = std::move(in.source_file);
+    out.up_axis = in.up_axis;
     return restructure_impl(in, structure, std::move(out), report);
 }
 

@@ -102,6 +102,16 @@ TEST(Restructure, EveryStructureKeepsWhatTheAssemblyDraws) {
     }
 }
 
+TEST(Restructure, EveryStructureKeepsTheUpAxis) {
+    Scene in = assembly_scene(50);
+    in.up_axis = UpAxis::Z;
+    for (const auto& spec : all_specs()) {
+        EXPECT_EQ(restructure(in, parse_structure(spec)).up_axis, UpAxis::Z) << spec;
+        Scene copy = in;
+        EXPECT_EQ(restructure(std::move(copy), parse_structure(spec)).up_axis, UpAxis::Z) << spec;
+    }
+}
+
 TEST(Restructure, OriginalIsACopy) {
     const Scene in = assembly_scene(100);
     const Scene out = restructure(in, parse_structure("original"));
