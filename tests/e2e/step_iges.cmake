@@ -97,16 +97,14 @@ foreach(entry ${_si_convert})
   endforeach()
 endforeach()
 
-# Bad inputs: generated ones and the AP242 tessellated corpus files.
+# Bad inputs: generated ones.
 add_test(NAME step_iges_make_bad COMMAND ${PYTHON3} ${_si_py} make-bad ${_si_c} ${_si_out}/bad)
 set_tests_properties(step_iges_make_bad PROPERTIES FIXTURES_SETUP step_iges_bad LABELS "e2e;step_iges")
 set(_si_bad
   "truncated|${_si_out}/bad/truncated.stp|truncated: no END-ISO-10303-21"
   "garbage|${_si_out}/bad/garbage.stp|not a STEP file"
   "nogeometry|${_si_out}/bad/nogeometry.stp|no geometry"
-  "truncated_iges|${_si_out}/bad/truncated.igs|truncated: no Terminate section"
-  "nist_ap242|${_si_c}/step/nist_ftc_08_asme1_ap242-2.stp|tessellated AP242 geometry is not supported"
-  "tetrahedron_ap242|${_si_c}/step/tessellated_tetrahedron_ap242.step|tessellated AP242 geometry is not supported")
+  "truncated_iges|${_si_out}/bad/truncated.igs|truncated: no Terminate section")
 foreach(entry ${_si_bad})
   string(REPLACE "|" ";" _p "${entry}")
   list(GET _p 0 _name)
@@ -116,4 +114,39 @@ foreach(entry ${_si_bad})
            COMMAND ${PYTHON3} ${_si_py} bad $<TARGET_FILE:cad2sg> ${_file} ${_si_out}/bad/out-${_name}.glb "${_text}")
   set_tests_properties(step_iges_bad_${_name} PROPERTIES FIXTURES_REQUIRED step_iges_bad
                        LABELS "e2e;step_iges" TIMEOUT 60)
+endforeach()
+
+# AP242 tessellated geometry, no B-rep (OpenCASCADE 7.6 transfers none): read by our own
+# reader (importers/src/ap242_tessellated.cpp), `info --json` counts and the main job with
+# the validator. NIST FTC-08: 273 COMPLEX_TRIANGULATED_FACEs in a TESSELLATED_SOLID and a
+# TESSELLATED_SHELL (2 parts), 3390 triangles in the file's strips and fans (its own 'number
+# of facets' 3388 + 2), 20 of which repeat an index (dropped): 3370. The tetrahedron: 4
+# TRIANGULATED_FACEs of one triangle, edge 100 mm.
+set(_si_ap242_py ${PROJECT_SOURCE_DIR}/tests/scripts/ap242_check.py)
+set(_si_ap242
+  "nist|step/nist_ftc_08_asme1_ap242-2.stp|2|2|3370|--bounds -0.155797,-0.111347,0,0.155797,0.111347,0.04826 --tol 1e-5 --count tessellated_faces=273 --count tessellated_triangles=3370 --note degenerate_triangles=20 --materials 2 --max-seconds 30"
+  "tetrahedron|step/tessellated_tetrahedron_ap242.step|1|1|4|--bounds 0,0,0,0.1,0.0866025,0.0816497 --tol 1e-6 --count tessellated_faces=4 --materials 1")
+foreach(entry ${_si_ap242})
+  string(REPLACE "|" ";" _p "${entry}")
+  list(GET _p 0 _name)
+  list(GET _p 1 _file)
+  list(GET _p 2 _parts)
+  list(GET _p 3 _meshes)
+  list(GET _p 4 _tris)
+  list(GET _p 5 _extra)
+  separate_arguments(_extra UNIX_COMMAND "${_extra}")
+  add_test(NAME step_iges_ap242_${_name}
+           COMMAND ${PYTHON3} ${_si_ap242_py} $<TARGET_FILE:cad2sg> ${_si_c}/${_file} ${_parts} ${_meshes} ${_tris} ${_extra})
+  set_tests_properties(step_iges_ap242_${_name} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120)
+  set(_glb ${_si_out}/ap242_${_name}.glb)
+  set(_t step_iges_ap242_convert_${_name})
+  add_test(NAME ${_t}
+           COMMAND ${PYTHON3} ${_si_py} convert $<TARGET_FILE:cad2sg> ${_si_c}/${_file} ${_glb} ${_parts} ${_meshes})
+  set_tests_properties(${_t} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120
+                       SKIP_RETURN_CODE 77 FIXTURES_SETUP ${_t})
+  if(CAD2SG_NODE)
+    add_test(NAME ${_t}_validate COMMAND ${CAD2SG_NODE} ${CAD2SG_GLTF_VALIDATOR} ${_glb})
+    set_tests_properties(${_t}_validate PROPERTIES FIXTURES_REQUIRED ${_t}
+                         SKIP_RETURN_CODE 2 LABELS "e2e;step_iges")
+  endif()
 endforeach()
