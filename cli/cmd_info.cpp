@@ -18,12 +18,14 @@ struct InfoArgs {
 
 int run_info(InfoArgs& a, CLI::App& cmd) {
     finish_import_options(a.opt, cmd);
+    a.opt.compute_brep_bounds = a.json;
     ImportReport rep;
     Scene s = import_file(a.file, a.opt, rep);
     const SceneStats st = compute_stats(s);
     nlohmann::json j = stats_json(st);
     j["file"] = a.file;
     j["import"] = import_report_json(rep);
+    if (j["import"].contains("brep_bounds")) j["brep_bounds"] = j["import"]["brep_bounds"];
     j["skipped"] = s.notes;
     std::vector<std::string> problems;
     if (a.validate) {

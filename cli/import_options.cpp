@@ -19,6 +19,15 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
     cmd.add_flag("--strict", opt.strict, "Fail on recoverable problems (warnings)");
     cmd.add_flag("--obj-groups", opt.obj_groups, "OBJ: one part per 'g' group instead of per 'o'");
     cmd.add_option("--threads", opt.threads, "Worker threads (default: all cores)");
+    cmd.add_option("--step-codepage", opt.step_codepage,
+                   "STEP: code page of non-ASCII names: auto (valid UTF-8 stays, else a guess "
+                   "between CP1251 and CP1252), UTF8, CP1250..CP1258, iso8859-1..9, SJIS, GB, ...")
+        ->default_val("auto");
+    cmd.add_option("--shape-healing", opt.shape_healing,
+                   "STEP/IGES shape healing: -1 auto (light, redone in full if faces fail to "
+                   "mesh), 0 off, 1 full, 2 light")
+        ->default_val(-1)
+        ->check(CLI::Range(-1, 2));
 }
 
 void finish_import_options(ImportOptions& opt, const CLI::App& cmd) {
@@ -49,6 +58,10 @@ nlohmann::json import_report_json(const ImportReport& r) {
     j["counts"] = r.counts;
     j["read_seconds"] = r.read_seconds;
     j["tessellate_seconds"] = r.tessellate_seconds;
+    if (!r.stage_seconds.empty()) j["stage_seconds"] = r.stage_seconds;
+    if (!r.brep_bounds.empty())
+        j["brep_bounds"] = {{"min", {r.brep_bounds.min.x, r.brep_bounds.min.y, r.brep_bounds.min.z}},
+                            {"max", {r.brep_bounds.max.x, r.brep_bounds.max.y, r.brep_bounds.max.z}}};
     return j;
 }
 

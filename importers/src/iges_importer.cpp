@@ -91,13 +91,19 @@ private:
             OcctMessageCapture capture;
             IGESControl_Controller::Init();
             Interface_Static::SetCVal("xstep.cascade.unit", "MM");
+            // IGES keeps the full shape healing unless asked otherwise: its surfaces and trims
+            // are often loose, and faces that fail to mesh cannot be told from hopeless ones.
+            ShapeHealingGuard healing(opt.shape_healing != 0, opt.shape_healing == 2);
             IGESCAFControl_Reader reader;
             reader.SetColorMode(true);
             reader.SetNameMode(true);
             reader.SetLayerMode(true);
             IFSelect_ReturnStatus st = IFSelect_RetFail;
+            const auto tp = Clock::now();
             try {
                 st = reader.ReadFile(file.c_str());
+                report.stage_seconds["parse"] =
+                    std::chrono::duration<double>(Clock::now() - tp).count();
             } catch (const Standard_Failure& e) {
                 throw InputError(file, fmt::format("IGES reader failed: {}", e.GetMessageString()));
             }
@@ -110,8 +116,11 @@ private:
                 if (!gs.UnitName().IsNull()) unit_name = gs.UnitName()->ToCString();
             }
             roots = reader.NbRootsForTransfer();
+            const auto tt = Clock::now();
             try {
                 transferred = reader.Transfer(doc);
+                report.stage_seconds["transfer"] =
+                    std::chrono::duration<double>(Clock::now() - tt).count();
             } catch (const Standard_Failure& e) {
                 report.warn(fmt::format("reader_errors: transfer aborted: {}",
                                         e.GetMessageString()));

@@ -64,6 +64,15 @@
 #include <XCAFDoc_ShapeTool.hxx>
 #include <XCAFDoc_VisMaterial.hxx>
 #include <XCAFDoc_VisMaterialTool.hxx>
+#include <Interface_Static.hxx>
+#include <ShapeExtend_MsgRegistrator.hxx>
+#include <ShapeFix_Face.hxx>
+#include <ShapeFix_Shape.hxx>
+#include <ShapeFix_Solid.hxx>
+#include <ShapeFix_Wire.hxx>
+#include <ShapeProcess_ShapeContext.hxx>
+#include <Standard_ErrorHandler.hxx>
+#include <XSAlgo.hxx>
 #include <gp_Trsf.hxx>
 
 #include <fmt/format.h>
@@ -71,16 +80,24 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <thread>
 #include <unordered_map>
+
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 
 #include "cad2sg/graph/errors.h"
 
@@ -311,16 +328,65 @@ Mesh make_mesh(const UniqueShape& u, int32_t part_material, double to_m, glm::dv
     for (const auto& p : u.positions) box.extend(p);
     centre = box.empty() ? glm::dvec3(0.0) : box.center();
     Mesh m;
-    m.positions.reserve(u.positions.size());
-    for (const auto& p : u.positions) m.positions.emplace_back(glm::vec3((p - centre) * to_m));
-    m.normals = u.normals;
+    // Weld: faces meet at edges with the same nodes; where the surfaces join smoothly the
+    // normals agree too, and one vertex serves both faces. Positions must be bit-equal (as
+    // stored, float metres), normals within 1e-4 per component: what is drawn is unchanged.
+    const size_t nv = u.positions.size();
+    std::vector<uint32_t> remap(nv);
+    {
+        struct KeyHash {
+            size_t operator()(const std::array<uint32_t, 3>& k) const {
+                uint64_t h = 1469598103934665603ull;
+                for (uint32_t v : k) h = (h ^ v) * 1099511628211ull;
+                return static_cast<size_t>(h ^ (h >> 29));
+            }
+        };
+        std::unordered_map<std::array<uint32_t, 3>, uint32_t, KeyHash> first_at;
+        first_at.reserve(nv);
+        std::vector<uint32_t> next_same;  // chain of kept vertices at one position
+        m.positions.reserve(nv);
+        m.normals.reserve(nv);
+        auto bits = [](float f) {
+            if (f == 0.0f) f = 0.0f;  // -0 == +0
+            uint32_t b;
+            std::memcpy(&b, &f, sizeof b);
+            return b;
+        };
+        for (size_t i = 0; i < nv; ++i) {
+            const glm::vec3 p((u.positions[i] - centre) * to_m);
+            const glm::vec3& n = u.normals[i];
+            const std::array<uint32_t, 3> key{bits(p.x), bits(p.y), bits(p.z)};
+            auto [it, inserted] = first_at.emplace(key, static_cast<uint32_t>(m.positions.size()));
+            uint32_t found = UINT32_MAX;
+            if (!inserted) {
+                for (uint32_t k = it->second; k != UINT32_MAX; k = next_same[k]) {
+                    const glm::vec3 d = glm::abs(m.normals[k] - n);
+                    if (d.x <= 1e-4f && d.y <= 1e-4f && d.z <= 1e-4f) {
+                        found = k;
+                        break;
+                    }
+                }
+            }
+            if (found == UINT32_MAX) {
+                found = static_cast<uint32_t>(m.positions.size());
+                m.positions.push_back(p);
+                m.normals.push_back(n);
+                next_same.push_back(UINT32_MAX);
+                if (!inserted) {  // chain it after the first vertex at this position
+                    next_same[found] = next_same[it->second];
+                    next_same[it->second] = found;
+                }
+            }
+            remap[i] = found;
+        }
+    }
     for (const auto& [slot, idx] : u.slots) {
         if (idx.empty()) continue;
         Primitive pr;
         pr.first_index = static_cast<uint32_t>(m.indices.size());
         pr.index_count = static_cast<uint32_t>(idx.size());
         pr.material = slot >= 0 ? slot : part_material;
-        m.indices.insert(m.indices.end(), idx.begin(), idx.end());
+        for (uint32_t v : idx) m.indices.push_back(remap[v]);
         m.primitives.push_back(pr);
     }
     // Merge adjacent primitives that ended up with the same material.
@@ -343,7 +409,8 @@ Mesh make_mesh(const UniqueShape& u, int32_t part_material, double to_m, glm::dv
 /// as timed out, its result never read. Returns the number of abandoned workers.
 size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vector<size_t>& jobs,
                              unsigned threads, const XdeUnits& units, const ImportOptions& opt,
-                             double def_rel, const std::function<void()>& on_done) {
+                             double def_rel, const std::function<void()>& on_done,
+                             double& worker_seconds) {
     struct Control {
         std::mutex m;
         std::condition_variable cv;
@@ -351,6 +418,7 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
     struct Work {
         UniqueShape u;
         bool done = false;
+        std::atomic<long> tid{0};  ///< the worker's kernel thread id (Linux), 0 = unknown
     };
     struct Running {
         size_t job;
@@ -379,6 +447,9 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
             w->u.coarsen = uniques[j].coarsen;
             const bool in_parallel = opt.parallel;
             std::thread t([w, ctl, units, opt, def_rel, in_parallel] {
+#ifdef __linux__
+                w->tid = static_cast<long>(::syscall(SYS_gettid));
+#endif
                 tessellate(w->u, units, opt, def_rel, in_parallel);
                 std::lock_guard<std::mutex> g(ctl->m);
                 w->done = true;
@@ -398,6 +469,11 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
             if (r.work->done) {
                 lk.unlock();
                 r.thread.join();
+                const double busy = std::chrono::duration<double>(Clock::now() - r.start).count();
+                worker_seconds += busy;
+                if (busy > 2.0)
+                    spdlog::debug("meshing a part ({} faces) took {:.1f} s", r.work->u.face_count,
+                                  busy);
                 u.positions = std::move(r.work->u.positions);
                 u.normals = std::move(r.work->u.normals);
                 u.slots = std::move(r.work->u.slots);
@@ -408,6 +484,11 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
                 lk.lock();
             } else if (Clock::now() - r.start > grace) {
                 r.thread.detach();
+#ifdef __linux__
+                // It cannot be stopped: at least let everything else run first.
+                if (const long tid = r.work->tid; tid > 0)
+                    (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(tid), 19);
+#endif
                 u.timed_out = true;
                 u.untriangulated_faces = u.face_count;
                 ++abandoned;
@@ -501,6 +582,101 @@ std::string clean_name(std::string s) {
     return out;
 }
 
+namespace {
+
+/// XSAlgo container whose shape processing returns the transferred shape as is.
+class NoHealingContainer : public XSAlgo_AlgoContainer {
+public:
+    TopoDS_Shape ProcessShape(const TopoDS_Shape& shape, const Standard_Real, const Standard_Real,
+                              const Standard_CString, const Standard_CString,
+                              Handle(Standard_Transient)&, const Message_ProgressRange&,
+                              const Standard_Boolean) const override {
+        return shape;
+    }
+};
+
+/// XSAlgo's default read-side ShapeFix_Shape pass (what runs when no resource file is
+/// found, as here), minus the costly checks that only repair self-intersecting or tiny
+/// geometry: wire/edge self-intersection, loop wires, face splitting, small-area removal,
+/// notched edges, small edges. Pcurves, seams, wire order, gaps, degenerated edges, shell and
+/// solid orientation stay (switching the solid pass off leaves most faces unmeshable).
+class LightHealingContainer : public XSAlgo_AlgoContainer {
+public:
+    TopoDS_Shape ProcessShape(const TopoDS_Shape& shape, const Standard_Real prec,
+                              const Standard_Real max_tol, const Standard_CString rscfile,
+                              const Standard_CString, Handle(Standard_Transient)& info,
+                              const Message_ProgressRange& progress,
+                              const Standard_Boolean non_manifold) const override {
+        if (shape.IsNull()) return shape;
+        Handle(ShapeProcess_ShapeContext) context =
+            Handle(ShapeProcess_ShapeContext)::DownCast(info);
+        if (context.IsNull()) {
+            Standard_CString rsc = Interface_Static::CVal(rscfile);
+            context = new ShapeProcess_ShapeContext(shape, rsc ? rsc : rscfile);
+            context->SetDetalisation(TopAbs_EDGE);
+        }
+        context->SetNonManifold(non_manifold);
+        info = context;
+        try {
+            OCC_CATCH_SIGNALS
+            Handle(ShapeExtend_MsgRegistrator) msg = new ShapeExtend_MsgRegistrator;
+            Handle(ShapeFix_Shape) sfs = new ShapeFix_Shape;
+            sfs->Init(shape);
+            sfs->SetMsgRegistrator(msg);
+            sfs->SetPrecision(prec);
+            sfs->SetMaxTolerance(max_tol);
+            sfs->FixFaceTool()->FixWireTool()->FixSameParameterMode() = Standard_False;
+            sfs->FixSolidTool()->CreateOpenSolidMode() = Standard_False;
+            const Handle(ShapeFix_Face)& ff = sfs->FixFaceTool();
+            const Handle(ShapeFix_Wire)& fw = ff->FixWireTool();
+            ff->FixIntersectingWiresMode() = 0;
+            ff->FixLoopWiresMode() = 0;
+            ff->FixSplitFaceMode() = 0;
+            ff->FixSmallAreaWireMode() = 0;
+            ff->RemoveSmallAreaFaceMode() = 0;
+            fw->FixSelfIntersectionMode() = 0;
+            fw->FixIntersectingEdgesMode() = 0;
+            fw->FixNonAdjacentIntersectingEdgesMode() = 0;
+            fw->FixSelfIntersectingEdgeMode() = 0;
+            fw->FixNotchedEdgesMode() = 0;
+            fw->FixSmallMode() = 0;
+            sfs->Perform(progress);
+            const TopoDS_Shape result = sfs->Shape();
+            if (!result.IsNull() && result != shape) {
+                context->RecordModification(sfs->Context(), msg);
+                context->SetResult(result);
+            }
+        } catch (const Standard_Failure&) {
+            // As XSAlgo: a failed fix leaves the shape as transferred.
+        }
+        return context->Result();
+    }
+};
+
+}  // namespace
+
+ShapeHealingGuard::ShapeHealingGuard(bool heal, bool light) {
+    if (heal && !light) return;
+    XSAlgo::Init();
+    saved_ = XSAlgo::AlgoContainer();
+    if (heal)
+        XSAlgo::SetAlgoContainer(new LightHealingContainer());
+    else
+        XSAlgo::SetAlgoContainer(new NoHealingContainer());
+}
+
+ShapeHealingGuard::~ShapeHealingGuard() {
+    if (!saved_.IsNull()) XSAlgo::SetAlgoContainer(saved_);
+}
+
+bool healing_would_help(const ImportReport& report) {
+    auto get = [&](const char* k) {
+        auto it = report.counts.find(k);
+        return it == report.counts.end() ? int64_t{0} : it->second;
+    };
+    return get("tessellation_timeouts") == 0 && get("faces") > get("triangulated_faces");
+}
+
 void add_reader_checks(const Interface_CheckIterator& checks,
                        const std::vector<OcctMessageCapture::Line>& messages,
                        ImportReport& report, size_t max_lines) {
@@ -556,6 +732,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     const Handle(XCAFDoc_VisMaterialTool) vt = XCAFDoc_DocumentTool::VisMaterialTool(doc->Main());
     const double to_m = units.doc_unit_to_metre;
 
+    const auto t_walk = Clock::now();
     SceneBuilder builder("root");
     std::map<std::string, int64_t> notes;
 
@@ -690,6 +867,8 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         u.face_count = u.face_material.size();
     }
 
+    report.stage_seconds["xcaf"] = std::chrono::duration<double>(Clock::now() - t_walk).count();
+
     // Tessellate unique shapes: faces shared between two unique shapes would race, so
     // those are meshed one at a time first; the rest in a pool, largest first.
     const auto t0 = Clock::now();
@@ -709,10 +888,67 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         ++done;
         if (opt.progress) opt.progress("tessellate", double(done) / double(uniques.size()));
     };
-    const size_t abandoned = run_tessellation_pool(uniques, serial, 1, units, eff, def_rel, on_done) +
-                             run_tessellation_pool(uniques, order, threads, units, eff, def_rel, on_done);
+    double worker_seconds = 0.0;
+    const size_t abandoned =
+        run_tessellation_pool(uniques, serial, 1, units, eff, def_rel, on_done, worker_seconds) +
+        run_tessellation_pool(uniques, order, threads, units, eff, def_rel, on_done,
+                              worker_seconds);
+    report.stage_seconds["mesh_worker_sum"] = worker_seconds;
+
+    // Exact B-rep bounds of the visible parts (on request), after meshing (nothing writes to
+    // the shapes then): BRepBndLib::AddOptimal per unique shape in its own frame, reused for
+    // every instance placed by a pure translation; rotated instances get their own box.
+    if (opt.compute_brep_bounds) {
+        const auto tbb = Clock::now();
+        std::vector<glm::dmat4> world(nodes.size());
+        std::vector<std::optional<Aabb>> part_box(uniques.size());
+        auto box_of = [](const TopoDS_Shape& sh) {
+            Aabb b;
+            Bnd_Box box;
+            BRepBndLib::AddOptimal(sh, box, false, false);
+            if (!box.IsVoid()) {
+                double x0, y0, z0, x1, y1, z1;
+                box.Get(x0, y0, z0, x1, y1, z1);
+                b.extend(glm::dvec3(x0, y0, z0));
+                b.extend(glm::dvec3(x1, y1, z1));
+            }
+            return b;
+        };
+        for (size_t i = 0; i < nodes.size(); ++i) {
+            const PendingNode& n = nodes[i];
+            world[i] = n.parent < 0 ? n.local : world[static_cast<size_t>(n.parent)] * n.local;
+            if (n.kind != NodeKind::Geometry || n.unique < 0) continue;
+            const auto ui = static_cast<size_t>(n.unique);
+            if (abandoned > 0 && uniques[ui].timed_out) continue;  // a worker may still write
+            const glm::dmat4& w = world[i];
+            const bool translation_only = glm::dmat3(w) == glm::dmat3(1.0);
+            try {
+                if (translation_only) {
+                    if (!part_box[ui]) part_box[ui] = box_of(uniques[ui].shape);
+                    if (part_box[ui]->empty()) continue;
+                    const glm::dvec3 t(w[3]);
+                    report.brep_bounds.extend((part_box[ui]->min + t) * to_m);
+                    report.brep_bounds.extend((part_box[ui]->max + t) * to_m);
+                } else {
+                    gp_Trsf trsf;
+                    trsf.SetValues(w[0][0], w[1][0], w[2][0], w[3][0], w[0][1], w[1][1], w[2][1],
+                                   w[3][1], w[0][2], w[1][2], w[2][2], w[3][2]);
+                    const Aabb b = box_of(uniques[ui].shape.Moved(TopLoc_Location(trsf)));
+                    if (b.empty()) continue;
+                    report.brep_bounds.extend(b.min * to_m);
+                    report.brep_bounds.extend(b.max * to_m);
+                }
+            } catch (const Standard_Failure& e) {
+                report.warn(fmt::format("B-rep bounds of a part: {}",
+                                        e.GetMessageString() ? e.GetMessageString() : "failed"));
+            }
+        }
+        report.stage_seconds["brep_bounds"] =
+            std::chrono::duration<double>(Clock::now() - tbb).count();
+    }
     if (abandoned > 0) notes["tessellation_abandoned"] = static_cast<int64_t>(abandoned);
     report.tessellate_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    report.stage_seconds["mesh"] = report.tessellate_seconds;
 
     // Meshes: one per unique shape (plus per-color variants where face colors forbid an
     // override), created lazily at the first instance.
@@ -807,6 +1043,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
                                                  uniques.size()));
     Scene s = builder.build(file);
     report.build_seconds = std::chrono::duration<double>(Clock::now() - tb).count();
+    report.stage_seconds["scene"] = report.build_seconds;
     return s;
 }
 

@@ -70,8 +70,28 @@ private:
 }  // namespace cad2sg::detail
 
 #include <Interface_CheckIterator.hxx>
+#include <XSAlgo_AlgoContainer.hxx>
 
 namespace cad2sg::detail {
+
+/// While it lives, the STEP and IGES transfers run the shape healing (the ShapeFix_Shape pass
+/// XSAlgo runs on every transferred shape) in full, `light` (without the costly
+/// self-intersection and small-geometry repairs), or not at all (`heal` false); restores the
+/// previous container after. Use under an OcctMessageCapture (the container is process-wide).
+class ShapeHealingGuard {
+public:
+    explicit ShapeHealingGuard(bool heal, bool light = false);
+    ~ShapeHealingGuard();
+    ShapeHealingGuard(const ShapeHealingGuard&) = delete;
+    ShapeHealingGuard& operator=(const ShapeHealingGuard&) = delete;
+
+private:
+    Handle(XSAlgo_AlgoContainer) saved_;
+};
+
+/// True if an import with healing off should be redone with healing: some faces gave no
+/// triangles (and not because meshing timed out).
+[[nodiscard]] bool healing_would_help(const ImportReport& report);
 
 /// Turns the reader's entity checks and captured messages into report warnings with counts
 /// by kind ("syntax_errors", "unresolved_references", "reader_errors", "reader_warnings").

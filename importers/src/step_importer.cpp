@@ -19,8 +19,12 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <fstream>
+#include <string_view>
+#include <vector>
 
 #include "ap242_tessellated.h"
 #include "cad2sg/graph/errors.h"
@@ -65,6 +69,80 @@ StepTextCheck check_step_text(const std::filesystem::path& path) {
     return r;
 }
 
+/// OpenCASCADE's names for read.step.codepage (Interface_Static enum values).
+constexpr const char* kCodePages[] = {
+    "SJIS",      "EUC",       "NoConversion", "GB",        "UTF8",      "SystemLocale",
+    "CP1250",    "CP1251",    "CP1252",       "CP1253",    "CP1254",    "CP1255",
+    "CP1256",    "CP1257",    "CP1258",       "iso8859-1", "iso8859-2", "iso8859-3",
+    "iso8859-4", "iso8859-5", "iso8859-6",    "iso8859-7", "iso8859-8", "iso8859-9",
+    "CP850"};
+
+/// The OpenCASCADE code page name matching `name` (case-insensitive), or nullptr.
+const char* find_code_page(const std::string& name) {
+    for (const char* cp : kCodePages) {
+        const std::string_view v(cp);
+        if (v.size() == name.size() &&
+            std::equal(v.begin(), v.end(), name.begin(), [](char a, char b) {
+                return std::tolower(static_cast<unsigned char>(a)) ==
+                       std::tolower(static_cast<unsigned char>(b));
+            }))
+            return cp;
+    }
+    return nullptr;
+}
+
+/// Guesses the code page of the file's 8-bit bytes (Part 21 strings are ISO 646 with \X\,
+/// \X2\ escapes, but CAD systems write raw local bytes): all high bytes valid UTF-8 (or
+/// none) -> "UTF8"; else mostly runs of letters 0xC0..0xFF (whole words outside ASCII, as
+/// Cyrillic) -> "CP1251"; else isolated accented letters among ASCII -> "CP1252".
+const char* guess_step_code_page(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::vector<char> buf(1 << 20);
+    size_t high = 0, in_runs = 0, letters = 0, invalid = 0;
+    int need = 0;          // UTF-8 continuation bytes still expected
+    bool prev_high = false;
+    size_t run = 0;        // current run of high bytes
+    auto end_run = [&] {
+        if (run >= 2) in_runs += run;
+        run = 0;
+    };
+    while (in) {
+        in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+        const auto n = static_cast<size_t>(in.gcount());
+        for (size_t i = 0; i < n; ++i) {
+            const auto c = static_cast<unsigned char>(buf[i]);
+            if (c < 0x80) {
+                if (need > 0) ++invalid;
+                need = 0;
+                if (prev_high) end_run();
+                prev_high = false;
+                continue;
+            }
+            ++high;
+            ++run;
+            prev_high = true;
+            if (c >= 0xC0) ++letters;
+            if (need > 0) {
+                if ((c & 0xC0) == 0x80) {
+                    --need;
+                    continue;
+                }
+                ++invalid;  // a lead byte too early: it starts the next sequence
+                need = 0;
+            }
+            if ((c & 0xE0) == 0xC0 && c >= 0xC2) need = 1;
+            else if ((c & 0xF0) == 0xE0) need = 2;
+            else if ((c & 0xF8) == 0xF0 && c <= 0xF4) need = 3;
+            else ++invalid;
+        }
+        if (invalid > 0 && high > 65536) break;  // enough evidence
+    }
+    end_run();
+    if (need > 0) ++invalid;
+    if (high == 0 || invalid == 0) return "UTF8";
+    return (in_runs * 2 > high && letters * 4 > high * 3) ? "CP1251" : "CP1252";
+}
+
 const char* status_text(IFSelect_ReturnStatus s) {
     switch (s) {
         case IFSelect_RetVoid: return "no data";
@@ -90,7 +168,31 @@ public:
     [[nodiscard]] Scene read(const std::filesystem::path& path, const ImportOptions& opt,
                              ImportReport& report) const override {
         try {
-            return read_checked(path, opt, report);
+            if (opt.shape_healing >= 0) return read_checked(path, opt, report, opt.shape_healing);
+            // Auto: without healing (most of the transfer time on clean files); again with
+            // healing if that leaves faces without triangles.
+            ImportReport fast = report;
+            try {
+                Scene s = read_checked(path, opt, fast, 2);
+                if (!healing_would_help(fast)) {
+                    report = std::move(fast);
+                    return s;
+                }
+            } catch (const NoGeometryError&) {
+                // Maybe full healing gives faces that tessellate: try once more below.
+            } catch (const Standard_Failure&) {
+                // Likewise for an exception on the lightly healed shapes.
+            }
+            spdlog::info("{}: {} face(s) untriangulated without shape healing; reading again "
+                         "with healing",
+                         path.string(),
+                         fast.counts["faces"] - fast.counts["triangulated_faces"]);
+            const double first_pass = fast.read_seconds + fast.tessellate_seconds +
+                                      fast.build_seconds;
+            Scene healed = read_checked(path, opt, report, 1);
+            report.stage_seconds["unhealed_attempt"] = first_pass;
+            ++report.counts["healing_retries"];
+            return healed;
         } catch (const Standard_Failure& e) {
             throw InputError(path.string(),
                              fmt::format("STEP reader failed: OpenCASCADE exception {}: {}",
@@ -101,7 +203,7 @@ public:
 
 private:
     [[nodiscard]] Scene read_checked(const std::filesystem::path& path, const ImportOptions& opt,
-                                     ImportReport& report) const {
+                                     ImportReport& report, int heal) const {
         const std::string file = path.string();
         report.format = "STEP";
         const StepTextCheck text = check_step_text(path);
@@ -115,6 +217,21 @@ private:
                                              : "truncated: no END-ISO-10303-21");
 
         const auto t0 = Clock::now();
+        const char* code_page = nullptr;
+        if (!opt.step_codepage.empty() && opt.step_codepage != "auto") {
+            code_page = find_code_page(opt.step_codepage);
+            if (!code_page)
+                report.warn(fmt::format("unknown STEP code page '{}'; detecting it instead",
+                                        opt.step_codepage));
+        }
+        if (!code_page) {
+            code_page = guess_step_code_page(path);
+            if (std::string_view(code_page) != "UTF8")
+                spdlog::info("{}: strings are not UTF-8; decoding them as {} (--step-codepage "
+                             "to choose)",
+                             file, code_page);
+        }
+        report.stage_seconds["codepage"] = std::chrono::duration<double>(Clock::now() - t0).count();
         Handle(TDocStd_Document) doc = new_xcaf_document();
         XdeUnits units;
         std::vector<std::string> length_units;
@@ -125,6 +242,8 @@ private:
             STEPControl_Controller::Init();
             // The reader converts lengths to the session unit; pin it to millimetres.
             Interface_Static::SetCVal("xstep.cascade.unit", "MM");
+            Interface_Static::SetCVal("read.step.codepage", code_page);
+            ShapeHealingGuard healing(heal != 0, heal == 2);
             STEPCAFControl_Reader reader;
             reader.SetColorMode(true);
             reader.SetNameMode(true);
@@ -135,8 +254,11 @@ private:
             reader.SetMatMode(false);
             reader.SetViewMode(false);
             IFSelect_ReturnStatus st = IFSelect_RetFail;
+            const auto tp = Clock::now();
             try {
                 st = reader.ReadFile(file.c_str());
+                report.stage_seconds["parse"] =
+                    std::chrono::duration<double>(Clock::now() - tp).count();
             } catch (const Standard_Failure& e) {
                 throw InputError(file, fmt::format("STEP reader failed: {}",
                                                    e.GetMessageString()));
@@ -159,8 +281,11 @@ private:
             }
             for (int i = 1; i <= lu.Length(); ++i) length_units.push_back(lu.Value(i).ToCString());
             roots = reader.NbRootsForTransfer();
+            const auto tt = Clock::now();
             try {
                 transferred = reader.Transfer(doc);
+                report.stage_seconds["transfer"] =
+                    std::chrono::duration<double>(Clock::now() - tt).count();
             } catch (const Standard_Failure& e) {
                 report.warn(fmt::format("reader_errors: transfer aborted: {}",
                                         e.GetMessageString()));

@@ -9,6 +9,7 @@
 #include <Quantity_Color.hxx>
 #include <STEPCAFControl_Writer.hxx>
 #include <STEPControl_Controller.hxx>
+#include <TDataStd_Name.hxx>
 #include <TDocStd_Document.hxx>
 #include <TopExp_Explorer.hxx>
 #include <TopLoc_Location.hxx>
@@ -312,4 +313,89 @@ TEST(IgesImporter, TruncatedIgesIsRefused) {
     std::ofstream(p) << s << "S      1\n" << s << "G      1\n";
     const std::string e = error_of(p);
     EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+}
+
+namespace {
+
+/// A one-box STEP file whose part is named `name_bytes` (raw bytes put in the file text).
+fs::path step_box_named(const std::string& file, const std::string& name_bytes) {
+    auto doc = new_doc();
+    auto st = XCAFDoc_DocumentTool::ShapeTool(doc->Main());
+    const TDF_Label part = st->AddShape(BRepPrimAPI_MakeBox(10, 20, 30).Shape(), false);
+    TDataStd_Name::Set(part, "PLACEHOLDERNAME");
+    const fs::path tmp = temp_file(file + ".tmp");
+    write_step(doc, tmp);
+    std::ifstream in(tmp, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (size_t at; (at = text.find("PLACEHOLDERNAME")) != std::string::npos;)
+        text.replace(at, 15, name_bytes);
+    const fs::path p = temp_file(file);
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+}
+
+std::string part_name(const Scene& s) {
+    const auto parts = geometry_nodes(s);
+    return parts.empty() ? std::string() : s.name[parts.front()];
+}
+
+}  // namespace
+
+TEST(StepImporter, Cp1251NamesAreDetectedAndDecodedToUtf8) {
+    // "Сборка1" in Windows-1251, as bug31670_russian.stp stores it.
+    const fs::path p = step_box_named("cp1251.step", "\xD1\xE1\xEE\xF0\xEA\xE0\x31");
+    ImportReport rep;
+    const Scene s = import(p, rep);
+    EXPECT_EQ(part_name(s), "\xD0\xA1\xD0\xB1\xD0\xBE\xD1\x80\xD0\xBA\xD0\xB0\x31");  // UTF-8
+}
+
+TEST(StepImporter, Utf8NamesStayUtf8AndCodePageCanBeForced) {
+    const std::string utf8 = "\xD0\xA1\xD0\xB1\xD0\xBE\xD1\x80\xD0\xBA\xD0\xB0\x31";
+    const fs::path p = step_box_named("utf8.step", utf8);
+    ImportReport rep;
+    EXPECT_EQ(part_name(import(p, rep)), utf8);
+    // Latin-1 accents (isolated high bytes) are guessed as CP1252: "Rad\xE9" -> "Radé".
+    const fs::path q = step_box_named("cp1252.step", "Pi\xE8" "ce A");
+    ImportReport rep2;
+    EXPECT_EQ(part_name(import(q, rep2)), "Pi\xC3\xA8" "ce A");
+    // Forced: the CP1251 bytes read as CP1252 give Latin letters.
+    const fs::path r = step_box_named("forced.step", "\xD1\xE1");
+    ImportOptions opt;
+    opt.step_codepage = "cp1252";
+    ImportReport rep3;
+    EXPECT_EQ(part_name(import(r, rep3, opt)), "\xC3\x91\xC3\xA1");
+}
+
+TEST(StepImporter, HealingOffAndOnGiveTheSameMeshAndBrepBounds) {
+    const fs::path p = step_box_named("heal.step", "box");
+    size_t tris[2] = {0, 0};
+    for (int heal = 0; heal <= 1; ++heal) {
+        ImportOptions opt;
+        opt.shape_healing = heal;
+        opt.compute_brep_bounds = true;
+        ImportReport rep;
+        const Scene s = import(p, rep, opt);
+        for (const auto& m : s.meshes) tris[heal] += m.triangle_count();
+        EXPECT_EQ(rep.counts["faces"], 6);
+        EXPECT_EQ(rep.counts["triangulated_faces"], 6);
+        ASSERT_FALSE(rep.brep_bounds.empty());
+        EXPECT_NEAR(rep.brep_bounds.min.x, 0.0, 1e-9);
+        EXPECT_NEAR(rep.brep_bounds.max.x, 0.01, 1e-9);
+        EXPECT_NEAR(rep.brep_bounds.max.y, 0.02, 1e-9);
+        EXPECT_NEAR(rep.brep_bounds.max.z, 0.03, 1e-9);
+        EXPECT_GT(rep.stage_seconds.count("parse"), 0u);
+        EXPECT_GT(rep.stage_seconds.count("transfer"), 0u);
+        EXPECT_GT(rep.stage_seconds.count("mesh"), 0u);
+    }
+    EXPECT_EQ(tris[0], tris[1]);
+    EXPECT_EQ(tris[0], 12u);
+}
+
+TEST(StepImporter, SmoothSeamsShareVerticesSharpEdgesDoNot) {
+    // A box: 6 faces x 4 corners, nothing welded across its sharp edges.
+    const fs::path p = step_box_named("weld.step", "box");
+    ImportReport rep;
+    const Scene s = import(p, rep);
+    ASSERT_EQ(s.meshes.size(), 1u);
+    EXPECT_EQ(s.meshes[0].vertex_count(), 24u);
 }

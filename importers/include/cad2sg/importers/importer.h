@@ -30,6 +30,16 @@ struct ImportOptions {
     bool obj_groups = false;
     /// Worker threads for parallel work (0 = hardware concurrency).
     unsigned threads = 0;
+    /// STEP: code page of 8-bit string bytes (names): "" or "auto" = detect (valid UTF-8
+    /// stays UTF-8; otherwise a guess between CP1251 and CP1252), or an OpenCASCADE
+    /// read.step.codepage name ("UTF8", "CP1251", "CP1252", "iso8859-5", ...).
+    std::string step_codepage;
+    /// Shape healing (ShapeFix after transfer): -1 auto (STEP: light, i.e. without the costly
+    /// self-intersection and small-geometry repairs, read again with full healing when faces
+    /// fail to triangulate; IGES: full), 0 off, 1 full, 2 light.
+    int shape_healing = -1;
+    /// STEP/IGES: compute the exact B-rep bounds (ImportReport::brep_bounds); costs time.
+    bool compute_brep_bounds = false;
     ProgressFn progress;
 };
 
@@ -43,6 +53,11 @@ struct ImportReport {
     std::string format;                     ///< "STEP", "IGES", "OBJ", "glTF", ...
     std::string unit;                       ///< the file's declared length unit, if known
     double unit_to_metre = 1.0;
+    /// Finer timings by stage ("parse", "transfer", "xcaf", "mesh", "scene", ...), seconds.
+    std::map<std::string, double> stage_seconds;
+    /// STEP/IGES with ImportOptions::compute_brep_bounds: the exact B-rep bounds of the visible
+    /// parts in metres, world frame; empty otherwise.
+    Aabb brep_bounds;
 
     void warn(std::string line) { warnings.push_back(std::move(line)); }
 };
