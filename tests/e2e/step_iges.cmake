@@ -3,7 +3,12 @@
 #  * `cad2sg info --json --validate`: part (instance) and unique-mesh counts against what
 #    OpenCASCADE's XDE reports (corpus README: as1-oc-214-mat 18 of 5, as1_motor 35 of 22,
 #    trj4_pm2 32 of 13, bug31670_russian 17 of 8, bug24283 one sphere placed twice), world
-#    bounds in metres, what was skipped, reader warnings on damaged files;
+#    bounds in metres equal to the exact B-rep bounds of the visible parts (`brep_bounds`)
+#    within the deflection (every file but the spring, whose faces partly stay unmeshed, and
+#    bug25381, whose B-rep box of the visible parts reaches x = -0.1 m, y/z .. 0.1 m beyond the
+#    drawn mesh: some geometry there is neither drawn nor counted as invisible; open),
+#    what was skipped, reader warnings on damaged files, the Russian file's names decoded
+#    to UTF-8 Cyrillic;
 #  * the main job on the assemblies: report counts, one glTF mesh per unique part, the
 #    Khronos validator with and without --draco, the glb read back;
 #  * bad inputs: exit 2, the file and what is wrong on stderr, nothing written.
@@ -20,9 +25,9 @@ set(_si_files
   "step/trj6_as1-ec-214.stp|18|5|--bounds -0.01,0,-0.004,0.19,0.15,0.08 --tol 1e-5"
   "step/as1_motor.step|35|22|--bounds -159,-50,-74,50,45,114.9 --tol 0.01 --max-seconds 20"
   "step/trj4_pm2-ec-214.stp|32|13|--bounds -0.136,-0.2232,-0.073,0.0099,0.0019,0.0871 --tol 1e-3"
-  "step/bug31670_russian.stp|17|8|--bounds 0.0166,0.1287,-0.0013,0.2446,0.2349,0.261 --tol 1e-3"
+  "step/bug31670_russian.stp|17|8|--bounds 0.0166,0.1287,-0.0013,0.2446,0.2349,0.261 --tol 1e-3 --name-contains Сборка"
   "step/bug24283_spheres.stp|2|1|"
-  "step/bug25381_test_assembly_invisible.step|7|4|--note invisible_items=2"
+  "step/bug25381_test_assembly_invisible.step|7|4|--note invisible_items=2 --brep-skip hidden_geometry_not_yet_explained"
   "step/bug25169_box-openshell.stp|1|1|--bounds -0.01,-0.01,-0.01,0.01,0.01,0.01 --tol 1e-6"
   "step/bug28366_fuselage.stp|1|1|"
   "step/bug28414_bug_toroidal_surface.stp|1|1|"
@@ -58,7 +63,8 @@ endforeach()
 # the stuck meshing, retries 10x coarser and keeps what it got (6 s deadline for the test).
 add_test(NAME step_iges_info_bug22869_Spring_no_hang
          COMMAND ${PYTHON3} ${_si_py} info $<TARGET_FILE:cad2sg> ${_si_c}/iges/bug22869_Spring.igs 1 1
-                 --note tessellation_abandoned=1 --max-seconds 60)
+                 --note tessellation_abandoned=1 --max-seconds 60
+                 --brep-skip faces_left_unmeshed_by_the_watchdog)
 set_tests_properties(step_iges_info_bug22869_Spring_no_hang PROPERTIES LABELS "e2e;step_iges"
                      TIMEOUT 120 ENVIRONMENT "CAD2SG_TESSELLATION_TIMEOUT=6")
 

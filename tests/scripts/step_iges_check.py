@@ -2,9 +2,11 @@
 """End-to-end checks of the STEP/IGES importers through the real cad2sg CLI.
 
   info    CAD2SG FILE PARTS MESHES [--bounds x0,y0,z0,x1,y1,z1 --tol T] [--note K=V]
-          [--count-min K=V] [--max-seconds S]
+          [--count-min K=V] [--max-seconds S] [--brep-skip REASON] [--name-contains TEXT]
       `cad2sg info FILE --json`: exit 0, part (instance) and unique-mesh counts, world bounds
-      within T metres, notes (what was skipped) and report counts.
+      equal to the file's exact B-rep bounds within the deflection (unless --brep-skip),
+      optionally equal to regression values within T metres, notes (what was skipped),
+      report counts, a node name containing TEXT (UTF-8).
   convert CAD2SG FILE OUT.glb PARTS MESHES [extra cad2sg args]
       the main job with --json: exit 0, the report's counts, the glb exists; then the glb is
       read back with `cad2sg info` and must give the same part and mesh counts (exit 77 =
@@ -33,7 +35,7 @@ def run(cmd, env=None):
 
 def parse_opts(args):
     opts = {"notes": {}, "count_min": {}, "bounds": None, "tol": 1e-4, "max_seconds": None,
-            "extra": []}
+            "extra": [], "brep_skip": None, "name_contains": []}
     i = 0
     while i < len(args):
         a = args[i]
@@ -50,6 +52,12 @@ def parse_opts(args):
         elif a == "--count-min":
             k, v = args[i + 1].split("=")
             opts["count_min"][k] = int(v)
+            i += 2
+        elif a == "--brep-skip":
+            opts["brep_skip"] = args[i + 1]
+            i += 2
+        elif a == "--name-contains":
+            opts["name_contains"].append(args[i + 1])
             i += 2
         elif a == "--max-seconds":
             opts["max_seconds"] = float(args[i + 1])
@@ -79,6 +87,12 @@ def check_info(cad2sg, path, parts, meshes, opts):
         for got, want in zip(b, opts["bounds"]):
             if abs(got - want) > opts["tol"]:
                 fail(f"bounds {b} differ from {opts['bounds']} by more than {opts['tol']} m")
+    check_brep_bounds(j, opts)
+    if opts["name_contains"]:
+        names = converted_node_names(cad2sg, path)
+        for want in opts["name_contains"]:
+            if not any(want in n for n in names):
+                fail(f"no node name contains {want!r}: {names[:8]}")
     skipped = j.get("skipped", {})
     for k, v in opts["notes"].items():
         if skipped.get(k, 0) != v:
@@ -94,6 +108,48 @@ def check_info(cad2sg, path, parts, meshes, opts):
         fail(f"took {secs:.1f} s, limit {opts['max_seconds']} s")
     print(f"ok {os.path.basename(path)}: {parts} parts, {meshes} meshes, "
           f"{j.get('triangles')} triangles, {secs:.1f} s")
+
+
+def converted_node_names(cad2sg, path):
+    """Node names of the main job's glb (the JSON chunk), as Python str from UTF-8."""
+    import struct
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        out = os.path.join(d, "names.glb")
+        p, _ = run([cad2sg, path, "-o", out, "-q"])
+        if p.returncode != 0:
+            fail(f"main job exited {p.returncode}: {p.stderr.strip()[-400:]}")
+        with open(out, "rb") as f:
+            data = f.read()
+    length, kind = struct.unpack_from("<II", data, 12)
+    if kind != 0x4E4F534A:
+        fail("glb: first chunk is not JSON")
+    try:
+        doc = json.loads(data[20:20 + length].decode("utf-8"))
+    except UnicodeDecodeError as e:
+        fail(f"glb JSON is not UTF-8: {e}")
+    return [n.get("name", "") for n in doc.get("nodes", [])]
+
+
+def check_brep_bounds(j, opts):
+    """The mesh's world bounds must equal the exact B-rep bounds (BRepBndLib::AddOptimal on
+    the free shapes) within the tessellation deflection: nodes lie on the surfaces, so the
+    mesh box is inside the B-rep box and at most one chord sag away from it. The info run
+    uses the default deflection, 0.001 of each part's box diagonal (<= the scene's)."""
+    if opts["brep_skip"]:
+        print(f"(B-rep bounds not compared: {opts['brep_skip']})")
+        return
+    bb = j.get("brep_bounds")
+    if not bb:
+        fail("info --json gives no brep_bounds")
+    brep = bb["min"] + bb["max"]
+    mesh = j["bounds"]["min"] + j["bounds"]["max"]
+    diag = sum((brep[k + 3] - brep[k]) ** 2 for k in range(3)) ** 0.5
+    tol = 0.001 * diag + 1e-6 * diag + 1e-9
+    for k in range(6):
+        if abs(mesh[k] - brep[k]) > tol:
+            fail(f"mesh bounds {mesh} differ from the B-rep bounds {brep} by more than the "
+                 f"deflection ({tol:.3g} m) at coordinate {k}")
 
 
 def check_convert(cad2sg, path, out, parts, meshes, extra):
