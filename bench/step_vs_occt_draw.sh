@@ -12,8 +12,9 @@ FILES=("$@")
 [ ${#FILES[@]} -eq 0 ] && FILES=("$CORPUS/step/as1-oc-214-mat.stp" "$CORPUS/step/as1_motor.step" \
                               "$CORPUS/step/trj4_pm2-ec-214.stp" "$CORPUS/step/bug31670_russian.stp")
 OUT=$(mktemp -d /tmp/cad2sg-bench.XXXXXX)
-printf "| file | tool | read s | mesh s | write s | total s | peak MB | triangles | output KB |\n"
-printf "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
+echo "machine: $(nproc) cores, load: $(uptime | sed 's/.*load average: //')"
+printf "| file | tool | read s | mesh s | write s | total s | user+sys s | peak MB | triangles | output KB |\n"
+printf "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
 for f in "${FILES[@]}"; do
   n=$(basename "$f"); n=${n%.*}
   # --- stock pipeline
@@ -36,20 +37,23 @@ TCL
   read -r _ r m w tri < <(grep '^BENCH' "$OUT/$n-occt.log" || echo "BENCH 0 0 0 0")
   wall=$(awk -F': ' '/Elapsed \(wall/ {split($2,a,":"); print (length(a)==3? a[1]*3600+a[2]*60+a[3] : a[1]*60+a[2])}' "$OUT/$n-occt.time")
   rss=$(awk -F': ' '/Maximum resident/ {printf "%.0f", $2/1024}' "$OUT/$n-occt.time")
+  cpu=$(awk -F': ' '/(User|System) time/ {s+=$2} END {printf "%.2f", s}' "$OUT/$n-occt.time")
   size=$(( $(stat -c %s "$OUT/$n-occt.glb" 2>/dev/null || echo 0) / 1024 ))
-  printf "| %s | occt-draw | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$r" "$m" "$w" "$wall" "$rss" "$tri" "$size"
-  o_wall=$wall; o_size=$size
+  printf "| %s | occt-draw | %s | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$r" "$m" "$w" "$wall" "$cpu" "$rss" "$tri" "$size"
+  o_wall=$wall; o_size=$size; o_cpu=$cpu
   # --- cad2sg (plain, then Draco)
   for variant in plain draco; do
     extra=(); [ $variant = draco ] && extra=(--draco)
     /usr/bin/time -v -o "$OUT/$n-$variant.time" "$CAD2SG" "$f" -o "$OUT/$n-$variant.glb" \
         --deflection "$DEFL" --angular 20 --json "$OUT/$n-$variant.json" "${extra[@]}" > /dev/null 2>&1
-    read -r r m w tri < <(python3 -c "import json;j=json.load(open('$OUT/$n-$variant.json'));i=j['import'];print(round(i['read_seconds'],2),round(i['tessellate_seconds'],2),round(j['seconds']['write'],2),j['triangles'])")
+    read -r r m w tri st < <(python3 -c "import json;j=json.load(open('$OUT/$n-$variant.json'));i=j['import'];s=i.get('stage_seconds',{});print(round(i['read_seconds'],2),round(i['tessellate_seconds'],2),round(j['seconds']['write'],2),j['triangles'],','.join('%s=%.2f'%(k,v) for k,v in sorted(s.items())))")
     wall=$(awk -F': ' '/Elapsed \(wall/ {split($2,a,":"); print (length(a)==3? a[1]*3600+a[2]*60+a[3] : a[1]*60+a[2])}' "$OUT/$n-$variant.time")
     rss=$(awk -F': ' '/Maximum resident/ {printf "%.0f", $2/1024}' "$OUT/$n-$variant.time")
+    cpu=$(awk -F': ' '/(User|System) time/ {s+=$2} END {printf "%.2f", s}' "$OUT/$n-$variant.time")
     size=$(( $(stat -c %s "$OUT/$n-$variant.glb") / 1024 ))
-    printf "| %s | cad2sg %s | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$variant" "$r" "$m" "$w" "$wall" "$rss" "$tri" "$size"
-    python3 -c "print('|  | ratio occt/cad2sg $variant | | | | %.2fx | | | %.2fx |' % ($o_wall/max($wall,1e-3), $o_size/max($size,1)))"
+    printf "| %s | cad2sg %s | %s | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$variant" "$r" "$m" "$w" "$wall" "$cpu" "$rss" "$tri" "$size"
+    python3 -c "print('|  | ratio occt/cad2sg $variant | | | | %.2fx | %.2fx | | | %.2fx |' % ($o_wall/max($wall,1e-3), $o_cpu/max($cpu,1e-3), $o_size/max($size,1)))"
+    echo "<!-- $n $variant stages: $st -->"
   done
 done
 echo "(outputs in $OUT)"
