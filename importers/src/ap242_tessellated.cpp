@@ -1339,7 +1339,11 @@ Scene Reader::build(double fallback_unit_to_metre) {
 
 }  // namespace
 
-bool Ap242Tessellated::contains_tessellation(const std::filesystem::path& path) {
+namespace {
+
+/// True if any of the keywords `words` occurs whole in the file (read in chunks, matches
+/// across chunk edges).
+bool file_contains_any(const std::filesystem::path& path, std::initializer_list<std::string_view> words) {
     std::ifstream in(path, std::ios::binary);
     constexpr size_t kChunk = 1 << 20;
     constexpr size_t kKeep = 32;
@@ -1349,13 +1353,29 @@ bool Ap242Tessellated::contains_tessellation(const std::filesystem::path& path) 
         in.read(buf.data() + carry, static_cast<std::streamsize>(kChunk));
         const size_t n = carry + static_cast<size_t>(in.gcount());
         const std::string_view text(buf.data(), n);
-        if (text.find("TRIANGULATED_FACE") != std::string_view::npos ||
-            text.find("TRIANGULATED_SURFACE_SET") != std::string_view::npos)
-            return true;
+        for (std::string_view w : words)
+            for (size_t at = text.find(w); at != std::string_view::npos; at = text.find(w, at + 1))
+                // A whole keyword: GEOMETRIC_SET, not TESSELLATED_GEOMETRIC_SET.
+                if ((at == 0 || !is_ident(text[at - 1])) &&
+                    (at + w.size() >= text.size() || !is_ident(text[at + w.size()])))
+                    return true;
         carry = std::min(n, kKeep);
         std::memmove(buf.data(), buf.data() + n - carry, carry);
     }
     return false;
+}
+
+}  // namespace
+
+bool Ap242Tessellated::contains_brep(const std::filesystem::path& path) {
+    return file_contains_any(path, {"ADVANCED_FACE", "FACE_SURFACE", "FACE_OUTER_BOUND", "FACE_BOUND",
+                                    "POLY_LOOP", "EDGE_LOOP", "VERTEX_LOOP", "GEOMETRIC_CURVE_SET",
+                                    "GEOMETRIC_SET"});
+}
+
+bool Ap242Tessellated::contains_tessellation(const std::filesystem::path& path) {
+    return file_contains_any(path, {"TRIANGULATED_FACE", "COMPLEX_TRIANGULATED_FACE", "TRIANGULATED_SURFACE_SET",
+                                    "COMPLEX_TRIANGULATED_SURFACE_SET"});
 }
 
 Scene Ap242Tessellated::read(const std::filesystem::path& path, double fallback_unit_to_metre,

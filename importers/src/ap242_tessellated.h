@@ -15,6 +15,10 @@ struct Ap242Tessellated {
     /// True if the file's text holds any tessellated face or surface-set entity.
     [[nodiscard]] static bool contains_tessellation(const std::filesystem::path& path);
 
+    /// True if the file's text holds B-rep topology or wireframe sets OpenCASCADE transfers
+    /// (ADVANCED_FACE, FACE_SURFACE, face bounds, loops, GEOMETRIC_(CURVE_)SET).
+    [[nodiscard]] static bool contains_brep(const std::filesystem::path& path);
+
     /// Reads the tessellated items of `path` into a Scene:
     /// * one Geometry node per TESSELLATED_SOLID / TESSELLATED_SHELL, one per representation
     ///   for faces listed directly in a (tessellated) shape representation, one for faces no

@@ -216,6 +216,11 @@ private:
                                                "inside its DATA section)"
                                              : "truncated: no END-ISO-10303-21");
 
+        // AP242 tessellated geometry without B-rep: OpenCASCADE 7.6 transfers none of it (and
+        // its parser is quadratic on the long index lists); our own reader takes it.
+        if (Ap242Tessellated::contains_tessellation(path) && !Ap242Tessellated::contains_brep(path))
+            return Ap242Tessellated::read(path, 0.001, report);
+
         const auto t0 = Clock::now();
         const char* code_page = nullptr;
         if (!opt.step_codepage.empty() && opt.step_codepage != "auto") {
