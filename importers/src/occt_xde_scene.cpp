@@ -895,7 +895,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
                               worker_seconds);
     report.stage_seconds["mesh_worker_sum"] = worker_seconds;
 
-    // Exact B-rep bounds of the visible parts (on request), after meshing (nothing writes to
+    // Exact B-rep bounds of the visible faces (on request), after meshing (nothing writes to
     // the shapes then): BRepBndLib::AddOptimal per unique shape in its own frame, reused for
     // every instance placed by a pure translation; rotated instances get their own box.
     if (opt.compute_brep_bounds) {
@@ -904,8 +904,9 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         std::vector<std::optional<Aabb>> part_box(uniques.size());
         auto box_of = [](const TopoDS_Shape& sh) {
             Aabb b;
-            Bnd_Box box;
-            BRepBndLib::AddOptimal(sh, box, false, false);
+            Bnd_Box box;  // faces only: wires and points are not drawn
+            for (TopExp_Explorer ex(sh, TopAbs_FACE); ex.More(); ex.Next())
+                BRepBndLib::AddOptimal(ex.Current(), box, false, false);
             if (!box.IsVoid()) {
                 double x0, y0, z0, x1, y1, z1;
                 box.Get(x0, y0, z0, x1, y1, z1);

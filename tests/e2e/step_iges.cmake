@@ -4,9 +4,8 @@
 #    OpenCASCADE's XDE reports (corpus README: as1-oc-214-mat 18 of 5, as1_motor 35 of 22,
 #    trj4_pm2 32 of 13, bug31670_russian 17 of 8, bug24283 one sphere placed twice), world
 #    bounds in metres equal to the exact B-rep bounds of the visible parts (`brep_bounds`)
-#    within the deflection (every file but the spring, whose faces partly stay unmeshed, and
-#    bug25381, whose B-rep box of the visible parts reaches x = -0.1 m, y/z .. 0.1 m beyond the
-#    drawn mesh: some geometry there is neither drawn nor counted as invisible; open),
+#    within the deflection (every file but the spring, whose faces partly stay unmeshed; only
+#    faces count: bug25381's face-less wire/point parts are in no box),
 #    what was skipped, reader warnings on damaged files, the Russian file's names decoded
 #    to UTF-8 Cyrillic;
 #  * the main job on the assemblies: report counts, one glTF mesh per unique part, the
@@ -27,7 +26,7 @@ set(_si_files
   "step/trj4_pm2-ec-214.stp|32|13|--bounds -0.136,-0.2232,-0.073,0.0099,0.0019,0.0871 --tol 1e-3"
   "step/bug31670_russian.stp|17|8|--bounds 0.0166,0.1287,-0.0013,0.2446,0.2349,0.261 --tol 1e-3 --name-contains Сборка"
   "step/bug24283_spheres.stp|2|1|"
-  "step/bug25381_test_assembly_invisible.step|7|4|--note invisible_items=2 --brep-skip hidden_geometry_not_yet_explained"
+  "step/bug25381_test_assembly_invisible.step|7|4|--note invisible_items=2"
   "step/bug25169_box-openshell.stp|1|1|--bounds -0.01,-0.01,-0.01,0.01,0.01,0.01 --tol 1e-6"
   "step/bug28366_fuselage.stp|1|1|"
   "step/bug28414_bug_toroidal_surface.stp|1|1|"

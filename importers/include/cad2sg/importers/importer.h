@@ -56,7 +56,7 @@ struct ImportReport {
     /// Finer timings by stage ("parse", "transfer", "xcaf", "mesh", "scene", ...), seconds.
     std::map<std::string, double> stage_seconds;
     /// STEP/IGES with ImportOptions::compute_brep_bounds: the exact B-rep bounds of the visible
-    /// parts in metres, world frame; empty otherwise.
+    /// parts' faces in metres, world frame; empty otherwise.
     Aabb brep_bounds;
 
     void warn(std::string line) { warnings.push_back(std::move(line)); }
