@@ -22,6 +22,7 @@ Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& c
 void parse_size(const std::string& s, int& w, int& h);
 /// "x", "y", "z" (or with a sign) -> axis.
 glm::dvec3 parse_up(const std::string& s);
+glm::dvec3 resolve_up(const std::string& s, const Scene& scene);
 
 Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd) {
     if (file.starts_with("synthetic:")) return render::make_synthetic_scene(file.substr(10));
@@ -41,6 +42,12 @@ void parse_size(const std::string& s, int& w, int& h) {
     if (x == std::string::npos || !num(std::string_view(s).substr(0, x), w) ||
         !num(std::string_view(s).substr(x + 1), h))
         throw UsageError(fmt::format("--size {}: expected WxH, e.g. 1024x768 (1..16384 each)", s));
+}
+
+/// "auto" is the scene's own up axis (Z for STEP/IGES, Y for OBJ/glTF); else as parse_up.
+glm::dvec3 resolve_up(const std::string& s, const Scene& scene) {
+    if (s == "auto") return scene.up_axis == UpAxis::Z ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+    return parse_up(s);
 }
 
 glm::dvec3 parse_up(const std::string& s) {
@@ -65,7 +72,7 @@ struct BenchArgs {
     std::string images;
     std::string compare_to;
     std::string size = "1024x768";
-    std::string up = "y";
+    std::string up = "auto";
     int egl_device = -1;
     int warmup = 2;
     bool no_render = false;
@@ -97,9 +104,11 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
     // Validate the stage lists before the (possibly slow) import.
     for (const auto& c : bo.culls) (void)render::make_pipeline(c);
 
+    if (a.up != "auto") (void)parse_up(a.up);  // reject a bad value before the import
     Scene s = load_render_scene(a.file, a.opt, cmd);
     const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];
-    const render::CameraPath path = render::CameraPath::from_spec(a.path, bounds, parse_up(a.up));
+    const render::CameraPath path =
+        render::CameraPath::from_spec(a.path, bounds, resolve_up(a.up, s));
     if (!a.save_path.empty()) {
         nlohmann::json pj = nlohmann::json::parse(path.to_json());
         write_json(a.save_path, pj);
@@ -212,7 +221,7 @@ const bool registered = register_command(
                        "none: render the no-culling reference every frame and count differing pixels");
         cmd.add_option("--size", a->size, "Framebuffer size WxH")->capture_default_str();
         cmd.add_option("--egl-device", a->egl_device, "EGL device index (EGL_EXT_platform_device) instead of Mesa surfaceless");
-        cmd.add_option("--up", a->up, "Up axis for the generated paths: x, y, z (signed)")->capture_default_str();
+        cmd.add_option("--up", a->up, "Up axis for the generated paths: auto (the file's: z for STEP/IGES, y for OBJ/glTF), x, y, z (signed)")->capture_default_str();
         cmd.add_option("--warmup", a->warmup, "Untimed frames before each run")->capture_default_str();
         cmd.add_flag("--no-render", a->no_render, "Cull only (no GL context): traversal timings");
         cmd.add_flag("--no-face-culling", a->no_face_culling, "Draw back faces of single-sided materials too");

@@ -15,6 +15,7 @@ namespace cad2sg::cli {
 Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd);
 void parse_size(const std::string& s, int& w, int& h);
 glm::dvec3 parse_up(const std::string& s);
+glm::dvec3 resolve_up(const std::string& s, const Scene& scene);
 
 /// The depth-complexity result as JSON (what `cad2sg depth --json` writes; for other commands too).
 nlohmann::json depth_complexity_json(const render::DepthComplexityResult& r);
@@ -47,7 +48,7 @@ struct DepthArgs {
     std::string file;
     int views = 8;
     std::string size = "256x192";
-    std::string up = "y";
+    std::string up = "auto";
     std::string json_out;
     int egl_device = -1;
     ImportOptions opt;
@@ -58,9 +59,10 @@ int run_depth_cmd(DepthArgs& a, CLI::App& cmd) {
     parse_size(a.size, o.width, o.height);
     if (a.views < 1) throw UsageError("--views must be at least 1");
     o.views = a.views;
-    o.up = parse_up(a.up);
+    if (a.up != "auto") (void)parse_up(a.up);  // reject a bad value before the import
     o.egl_device = a.egl_device;
     Scene s = load_render_scene(a.file, a.opt, cmd);
+    o.up = resolve_up(a.up, s);
     render::DepthComplexityResult r;
     try {
         r = render::measure_depth_complexity(s, o);
@@ -100,7 +102,7 @@ const bool registered = register_command(
             ->required();
         cmd.add_option("--views", a->views, "Views evenly spaced on the orbit around the bounds")->capture_default_str();
         cmd.add_option("--size", a->size, "Counting target size WxH")->capture_default_str();
-        cmd.add_option("--up", a->up, "Up axis of the orbit: x, y, z (signed)")->capture_default_str();
+        cmd.add_option("--up", a->up, "Up axis of the orbit: auto (the file's: z for STEP/IGES, y for OBJ/glTF), x, y, z (signed)")->capture_default_str();
         cmd.add_option("--json", a->json_out, "Write the per-view figures as JSON (\"-\" = stdout)");
         cmd.add_option("--egl-device", a->egl_device, "EGL device index (EGL_EXT_platform_device) instead of Mesa surfaceless");
         add_import_options(cmd, a->opt);

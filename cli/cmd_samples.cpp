@@ -8,11 +8,15 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <vector>
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
 #include "cad2sg/samples/samples.h"
+#ifdef CAD2SG_HAVE_RENDER
+#include "cad2sg/render/depth_complexity.h"
+#endif
 #include "command.h"
 
 namespace cad2sg::cli {
@@ -114,6 +118,8 @@ int run_describe(const SamplesArgs& a, double scale) {
     j["bounds"] = {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
 
     std::string tri_line;
+    std::optional<double> depth_complexity = info.depth_complexity;
+    std::string dc_note = "not measured (needs the renderer)";
     try {
         ImportOptions opt;
         ImportReport rep;
@@ -123,6 +129,19 @@ int run_describe(const SamplesArgs& a, double scale) {
         j["imported"] = stats_json(st);
         tri_line = fmt::format("{} drawn, {} unique (imported at the default deflection)", st.triangles,
                                st.unique_triangles);
+#ifdef CAD2SG_HAVE_RENDER
+        // Average depth complexity over an orbit of views (render::measure_depth_complexity's
+        // defaults: 8 views, 256x192), measured headless; a missing GL context is reported.
+        try {
+            render::DepthComplexityOptions dco;
+            dco.up = s.up_axis == UpAxis::Z ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+            const auto dc = render::measure_depth_complexity(s, dco);
+            depth_complexity = dc.mean_covered;
+            dc_note = fmt::format("measured over {} orbit views at {}x{}", dco.views, dco.width, dco.height);
+        } catch (const std::exception& e) {
+            spdlog::warn("samples: depth complexity not measured: {}", e.what());
+        }
+#endif
     } catch (const InputError& e) {
         // The STEP importer may not exist yet: fall back to meshing the unique parts here.
         spdlog::warn("samples: cannot import the generated file ({}); estimating triangles", e.what());
@@ -132,7 +151,7 @@ int run_describe(const SamplesArgs& a, double scale) {
         tri_line = fmt::format("{} drawn (estimated: unique parts meshed at the default deflection)", est);
     }
     // Average depth complexity needs the renderer; reported once it is measured, never guessed.
-    if (info.depth_complexity) j["depth_complexity"] = *info.depth_complexity;
+    if (depth_complexity) j["depth_complexity"] = *depth_complexity;
     else j["depth_complexity"] = nullptr;
 
     if (a.json) {
@@ -147,8 +166,9 @@ int run_describe(const SamplesArgs& a, double scale) {
     fmt::print("bounds (m)    [{:.6g}, {:.6g}, {:.6g}] .. [{:.6g}, {:.6g}, {:.6g}]\n", b.min.x, b.min.y,
                b.min.z, b.max.x, b.max.y, b.max.z);
     fmt::print("step file     {} in {:.2f} s\n", human_bytes(res.step_bytes), res.seconds);
-    fmt::print("depth cplx    {}\n", info.depth_complexity ? fmt::format("{:.2f}", *info.depth_complexity)
-                                                           : std::string("not measured yet (needs the renderer)"));
+    fmt::print("depth cplx    {}\n", depth_complexity
+                                         ? fmt::format("{:.2f} ({})", *depth_complexity, dc_note)
+                                         : dc_note);
     return 0;
 }
 

@@ -13,6 +13,7 @@ namespace cad2sg::cli {
 Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd);
 void parse_size(const std::string& s, int& w, int& h);
 glm::dvec3 parse_up(const std::string& s);
+glm::dvec3 resolve_up(const std::string& s, const Scene& scene);
 
 namespace {
 
@@ -20,7 +21,7 @@ struct ViewArgs {
     std::string file;
     std::string size = "1024x768";
     std::string cull = "vfc";
-    std::string up = "y";
+    std::string up = "auto";
     int frames = 0;
     int contribution = 4;
     ImportOptions opt;
@@ -31,9 +32,10 @@ int run_view(ViewArgs& a, CLI::App& cmd) {
     parse_size(a.size, vo.width, vo.height);
     vo.frames = std::max(0, a.frames);
     vo.cull = a.cull;
-    vo.up = parse_up(a.up);
+    if (a.up != "auto") (void)parse_up(a.up);  // reject a bad value before the import
     vo.contribution_pixels = std::max(1, a.contribution);
     Scene s = load_render_scene(a.file, a.opt, cmd);
+    vo.up = resolve_up(a.up, s);
     try {
         const render::FrameStats st = render::run_viewer(s, vo);
         if (vo.frames > 0)
@@ -56,7 +58,7 @@ const bool registered = register_command(
             ->capture_default_str();
         cmd.add_option("--contribution-pixels", a->contribution, "Contribution culling threshold")
             ->capture_default_str();
-        cmd.add_option("--up", a->up, "Up axis: x, y, z (signed)")->capture_default_str();
+        cmd.add_option("--up", a->up, "Up axis: auto (the file's: z for STEP/IGES, y for OBJ/glTF), x, y, z (signed)")->capture_default_str();
         cmd.add_option("--frames", a->frames, "Exit after N frames, orbiting once (tests)");
         add_import_options(cmd, a->opt);
         return [a, &cmd] { return run_view(*a, cmd); };

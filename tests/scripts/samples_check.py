@@ -136,12 +136,15 @@ def cmd_describe(cad2sg, name, scale):
             fail("--describe %s: %s %r, designed %r" % (name, k, j[k], d[k]))
     if j["imported"]["parts"] != d["parts"] or j["triangles"] <= 0:
         fail("--describe %s: imported %r" % (name, j["imported"]))
-    if "depth_complexity" not in j:
-        fail("--describe %s: no depth_complexity key (null until the renderer measures it)" % name)
+    # The boombox hides electronics inside a case: seen from outside, every covered pixel has
+    # at least the case's front and back (2), and parts inside add more.
+    dc = j.get("depth_complexity")
+    if not isinstance(dc, (int, float)) or dc <= 2.0:
+        fail("--describe %s: depth_complexity %r, expected a measured value above 2" % (name, dc))
     left = [f for f in set(os.listdir(tmp)) - before if f.startswith("cad2sg-describe")]
     if left:
         fail("--describe left temporaries: %r" % left)
-    print("--describe %s: %d parts, %d triangles" % (name, j["parts"], j["triangles"]))
+    print("--describe %s: %d parts, %d triangles, depth complexity %.2f" % (name, j["parts"], j["triangles"], dc))
 
 
 def expect_exit(cmd, code, text, where):
