@@ -13,16 +13,9 @@
 #include "cad2sg/render/errors.h"
 #include "cad2sg/render/synthetic_scenes.h"
 #include "command.h"
+#include "render_options.h"
 
 namespace cad2sg::cli {
-
-/// FILE is anything import_file reads, or "synthetic:NAME[:N]" (render/synthetic_scenes.h).
-Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd);
-/// "WxH" -> width, height. Throws UsageError.
-void parse_size(const std::string& s, int& w, int& h);
-/// "x", "y", "z" (or with a sign) -> axis.
-glm::dvec3 parse_up(const std::string& s);
-glm::dvec3 resolve_up(const std::string& s, const Scene& scene);
 
 Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd) {
     if (file.starts_with("synthetic:")) return render::make_synthetic_scene(file.substr(10));
@@ -44,7 +37,6 @@ void parse_size(const std::string& s, int& w, int& h) {
         throw UsageError(fmt::format("--size {}: expected WxH, e.g. 1024x768 (1..16384 each)", s));
 }
 
-/// "auto" is the scene's own up axis (Z for STEP/IGES, Y for OBJ/glTF); else as parse_up.
 glm::dvec3 resolve_up(const std::string& s, const Scene& scene) {
     if (s == "auto") return scene.up_axis == UpAxis::Z ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
     return parse_up(s);

@@ -8,14 +8,9 @@
 #include "cad2sg/render/depth_complexity.h"
 #include "cad2sg/render/errors.h"
 #include "command.h"
+#include "render_options.h"
 
 namespace cad2sg::cli {
-
-// Defined in cmd_bench.cpp.
-Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd);
-void parse_size(const std::string& s, int& w, int& h);
-glm::dvec3 parse_up(const std::string& s);
-glm::dvec3 resolve_up(const std::string& s, const Scene& scene);
 
 /// The depth-complexity result as JSON (what `cad2sg depth --json` writes; for other commands too).
 nlohmann::json depth_complexity_json(const render::DepthComplexityResult& r);

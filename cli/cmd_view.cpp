@@ -7,13 +7,9 @@
 #include "cad2sg/render/errors.h"
 #include "cad2sg/render/viewer.h"
 #include "command.h"
+#include "render_options.h"
 
 namespace cad2sg::cli {
-
-Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd);
-void parse_size(const std::string& s, int& w, int& h);
-glm::dvec3 parse_up(const std::string& s);
-glm::dvec3 resolve_up(const std::string& s, const Scene& scene);
 
 namespace {
 
