@@ -116,16 +116,7 @@ private:
                 if (!gs.UnitName().IsNull()) unit_name = gs.UnitName()->ToCString();
             }
             roots = reader.NbRootsForTransfer();
-            const auto tt = Clock::now();
-            try {
-                transferred = reader.Transfer(doc);
-                report.stage_seconds["transfer"] =
-                    std::chrono::duration<double>(Clock::now() - tt).count();
-            } catch (const Standard_Failure& e) {
-                report.warn(fmt::format("reader_errors: transfer aborted: {}",
-                                        e.GetMessageString()));
-                ++report.counts["reader_errors"];
-            }
+            transferred = transfer_roots(reader, doc, report);
             add_reader_checks(reader.WS()->ModelCheckList(), capture.lines(), report);
         }
         report.read_seconds = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -5,10 +5,14 @@
 #include <Message_Printer.hxx>
 #include <TDocStd_Document.hxx>
 
+#include <chrono>
 #include <map>
 #include <mutex>
 #include <string>
 #include <vector>
+
+#include <fmt/format.h>
+#include <Standard_Failure.hxx>
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
@@ -99,6 +103,25 @@ private:
 void add_reader_checks(const Interface_CheckIterator& checks,
                        const std::vector<OcctMessageCapture::Line>& messages,
                        ImportReport& report, size_t max_lines = 5);
+
+/// Transfers an XDE reader's roots (STEPCAFControl_Reader or IGESCAFControl_Reader) into
+/// `doc`, timing it as stage "transfer"; an OpenCASCADE failure during the transfer becomes
+/// a counted "reader_errors" warning (what was transferred before it is kept). Returns
+/// whether the reader reported a successful transfer.
+template <class XdeReader>
+bool transfer_roots(XdeReader& reader, Handle(TDocStd_Document)& doc, ImportReport& report) {
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+        const bool ok = reader.Transfer(doc);
+        report.stage_seconds["transfer"] =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return ok;
+    } catch (const Standard_Failure& e) {
+        report.warn(fmt::format("reader_errors: transfer aborted: {}", e.GetMessageString()));
+        ++report.counts["reader_errors"];
+        return false;
+    }
+}
 
 /// Length of a unit named in a STEP or IGES file ("MILLIMETRE", "MM", "INCH", "IN", ...) in
 /// metres; 0 if unknown.

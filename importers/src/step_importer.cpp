@@ -286,16 +286,7 @@ private:
             }
             for (int i = 1; i <= lu.Length(); ++i) length_units.push_back(lu.Value(i).ToCString());
             roots = reader.NbRootsForTransfer();
-            const auto tt = Clock::now();
-            try {
-                transferred = reader.Transfer(doc);
-                report.stage_seconds["transfer"] =
-                    std::chrono::duration<double>(Clock::now() - tt).count();
-            } catch (const Standard_Failure& e) {
-                report.warn(fmt::format("reader_errors: transfer aborted: {}",
-                                        e.GetMessageString()));
-                ++report.counts["reader_errors"];
-            }
+            transferred = transfer_roots(reader, doc, report);
             add_reader_checks(base.WS()->ModelCheckList(), capture.lines(), report);
         }
         report.read_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
