@@ -231,14 +231,8 @@ const bool registered = register_command(
             ->delimiter(',');
         cmd.add_flag("--check", a->check,
                      "Report boundary loops, non-manifold and flipped edges per part");
-        cmd.add_flag("--draco", a->gltf.draco,
-                     "Compress meshes with KHR_draco_mesh_compression; prints the position error it causes");
-        cmd.add_option("--draco-position-bits", a->gltf.quant_position, "Draco position quantization bits")
-            ->check(CLI::Range(8, 30));
-        cmd.add_option("--draco-normal-bits", a->gltf.quant_normal, "Draco normal quantization bits")
-            ->check(CLI::Range(4, 30));
-        cmd.add_option("--draco-speed", a->gltf.draco_speed, "Draco speed 0 (smallest) .. 10 (fastest)")
-            ->check(CLI::Range(0, 10));
+        add_draco_options(cmd, a->gltf,
+                          "Compress meshes with KHR_draco_mesh_compression; prints the position error it causes");
         cmd.add_option("--json", a->json, "Write the report as JSON to this file ('-' for stdout)");
         add_import_options(cmd, a->opt);
         return [a, &cmd] {

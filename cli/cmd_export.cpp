@@ -35,13 +35,7 @@ std::function<int()> setup_main_job(CLI::App& app) {
     app.add_option("FILE", a->file, "Input file (STEP, IGES, OBJ, glTF): converted to glTF");
     app.add_option("-o,--output", a->out, "Output .glb or .gltf (default: FILE with .glb, beside it)");
     app.add_option("--json", a->json, "Write the summary as JSON to this file ('-' for stdout)");
-    app.add_flag("--draco", a->gltf.draco, "Compress meshes with KHR_draco_mesh_compression");
-    app.add_option("--draco-position-bits", a->gltf.quant_position, "Draco position quantization bits")
-        ->check(CLI::Range(8, 30));
-    app.add_option("--draco-normal-bits", a->gltf.quant_normal, "Draco normal quantization bits")
-        ->check(CLI::Range(4, 30));
-    app.add_option("--draco-speed", a->gltf.draco_speed, "Draco speed 0 (smallest) .. 10 (fastest)")
-        ->check(CLI::Range(0, 10));
+    add_draco_options(app, a->gltf, "Compress meshes with KHR_draco_mesh_compression");
     add_import_options(app, a->opt);
 
     return [a, &app]() -> int {

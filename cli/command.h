@@ -40,6 +40,7 @@ void write_json(const std::string& path, const nlohmann::json& j);
 namespace cad2sg {
 struct ImportOptions;
 struct ImportReport;
+struct GltfWriteOptions;
 }  // namespace cad2sg
 
 namespace cad2sg::cli {
@@ -48,6 +49,8 @@ namespace cad2sg::cli {
 void add_import_options(CLI::App& cmd, ImportOptions& opt);
 /// Resolves option defaults after parsing (relative/absolute deflection).
 void finish_import_options(ImportOptions& opt, const CLI::App& cmd);
+/// Adds --draco and its quantization/speed options (main job and convert).
+void add_draco_options(CLI::App& cmd, GltfWriteOptions& gltf, const std::string& draco_help);
 /// Logs an import's warnings (grouped) at warning level.
 void log_import_warnings(const ImportReport& r);
 nlohmann::json import_report_json(const ImportReport& r);

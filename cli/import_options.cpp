@@ -1,6 +1,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/converters/gltf_writer.h"
 #include "cad2sg/importers/importer.h"
 #include "command.h"
 
@@ -40,6 +41,16 @@ void finish_import_options(ImportOptions& opt, const CLI::App& cmd) {
         if (opt.relative && opt.linear_deflection >= 1.0)
             throw UsageError("--relative deflection must be a fraction below 1 (e.g. 0.001)");
     }
+}
+
+void add_draco_options(CLI::App& cmd, GltfWriteOptions& gltf, const std::string& draco_help) {
+    cmd.add_flag("--draco", gltf.draco, draco_help);
+    cmd.add_option("--draco-position-bits", gltf.quant_position, "Draco position quantization bits")
+        ->check(CLI::Range(8, 30));
+    cmd.add_option("--draco-normal-bits", gltf.quant_normal, "Draco normal quantization bits")
+        ->check(CLI::Range(4, 30));
+    cmd.add_option("--draco-speed", gltf.draco_speed, "Draco speed 0 (smallest) .. 10 (fastest)")
+        ->check(CLI::Range(0, 10));
 }
 
 void log_import_warnings(const ImportReport& r) {
