@@ -67,10 +67,7 @@ public:
         try {
             return read_checked(path, opt, report);
         } catch (const Standard_Failure& e) {
-            throw InputError(path.string(),
-                             fmt::format("IGES reader failed: OpenCASCADE exception {}: {}",
-                                         e.DynamicType()->Name(),
-                                         e.GetMessageString() ? e.GetMessageString() : ""));
+            throw_reader_failure(path.string(), "IGES", e);
         }
     }
 

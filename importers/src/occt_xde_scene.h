@@ -123,6 +123,15 @@ bool transfer_roots(XdeReader& reader, Handle(TDocStd_Document)& doc, ImportRepo
     }
 }
 
+/// An OpenCASCADE failure escaping a reader, as the InputError the user sees:
+/// "FILE: STEP reader failed: OpenCASCADE exception TYPE: MESSAGE".
+[[noreturn]] inline void throw_reader_failure(const std::string& file, const char* format,
+                                              const Standard_Failure& e) {
+    throw InputError(file, fmt::format("{} reader failed: OpenCASCADE exception {}: {}", format,
+                                       e.DynamicType()->Name(),
+                                       e.GetMessageString() ? e.GetMessageString() : ""));
+}
+
 /// Length of a unit named in a STEP or IGES file ("MILLIMETRE", "MM", "INCH", "IN", ...) in
 /// metres; 0 if unknown.
 [[nodiscard]] double unit_name_to_metre(std::string name);

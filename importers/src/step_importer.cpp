@@ -194,10 +194,7 @@ public:
             ++report.counts["healing_retries"];
             return healed;
         } catch (const Standard_Failure& e) {
-            throw InputError(path.string(),
-                             fmt::format("STEP reader failed: OpenCASCADE exception {}: {}",
-                                         e.DynamicType()->Name(),
-                                         e.GetMessageString() ? e.GetMessageString() : ""));
+            throw_reader_failure(path.string(), "STEP", e);
         }
     }
 
