@@ -29,6 +29,11 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
                    "mesh), 0 off, 1 full, 2 light")
         ->default_val(-1)
         ->check(CLI::Range(-1, 2));
+    cmd.add_option("--mesh-algo", opt.mesh_algo,
+                   "STEP/IGES 2D mesher of BRepMesh: delabella (faster; parts it cannot mesh "
+                   "fully are redone with watson) or watson (OpenCASCADE's default)")
+        ->default_val("delabella")
+        ->check(CLI::IsMember({"delabella", "watson"}));
 }
 
 void finish_import_options(ImportOptions& opt, const CLI::App& cmd) {

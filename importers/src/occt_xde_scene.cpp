@@ -209,6 +209,7 @@ struct UniqueShape {
     double coarsen = 1.0;          ///< deflection factor; >1 on the retry after a timeout
     bool failed = false;
     bool timed_out = false;
+    bool remeshed_watson = false;  ///< Delabella left faces bare; meshed again with Watson
     std::string failure;
 };
 
@@ -266,8 +267,26 @@ void tessellate(UniqueShape& u, const XdeUnits& units, const ImportOptions& opt,
         Handle(DeadlineIndicator) deadline = new DeadlineIndicator(
             Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(tessellation_timeout_seconds())));
+        params.MeshAlgo = opt.mesh_algo == "watson" ? IMeshTools_MeshAlgoType_Watson
+                                                    : IMeshTools_MeshAlgoType_Delabella;
         {
             BRepMesh_IncrementalMesh mesher(u.shape, params, deadline->Start());
+        }
+        if (params.MeshAlgo == IMeshTools_MeshAlgoType_Delabella && !deadline->expired()) {
+            // Delabella gives up on some faces that Watson meshes: mesh those again (faces
+            // already meshed at this deflection are kept by BRepMesh).
+            bool bare = false;
+            for (TopExp_Explorer ex(u.shape, TopAbs_FACE); ex.More() && !bare; ex.Next()) {
+                TopLoc_Location loc;
+                const Handle(Poly_Triangulation)& tri =
+                    BRep_Tool::Triangulation(TopoDS::Face(ex.Current()), loc);
+                bare = tri.IsNull() || tri->NbTriangles() == 0;
+            }
+            if (bare) {
+                params.MeshAlgo = IMeshTools_MeshAlgoType_Watson;
+                BRepMesh_IncrementalMesh mesher(u.shape, params, deadline->Start());
+                u.remeshed_watson = true;
+            }
         }
         u.timed_out = deadline->expired();
 
@@ -479,6 +498,7 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
                 u.slots = std::move(r.work->u.slots);
                 u.untriangulated_faces = r.work->u.untriangulated_faces;
                 u.failed = r.work->u.failed;
+                u.remeshed_watson = r.work->u.remeshed_watson;
                 u.timed_out = u.timed_out || r.work->u.timed_out;
                 u.failure = std::move(r.work->u.failure);
                 lk.lock();
@@ -965,6 +985,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     for (const auto& u : uniques) {
         faces_total += static_cast<int64_t>(u.face_count);
         faces_untriangulated += static_cast<int64_t>(u.untriangulated_faces);
+        if (u.remeshed_watson) ++report.counts["watson_remeshes"];
         if (u.failed) report.warn(fmt::format("tessellation failed for a part: {}", u.failure));
         if (u.timed_out) {
             ++report.counts["tessellation_timeouts"];

@@ -38,6 +38,11 @@ struct ImportOptions {
     /// self-intersection and small-geometry repairs, read again with full healing when faces
     /// fail to triangulate; IGES: full), 0 off, 1 full, 2 light.
     int shape_healing = -1;
+    /// STEP/IGES: the 2D Delaunay algorithm of BRepMesh. "delabella" (default) is
+    /// OpenCASCADE 7.6's faster one (half the meshing time on as1_motor.step, same deflection
+    /// control); a part with faces it leaves untriangulated is meshed again with "watson",
+    /// the stock default.
+    std::string mesh_algo = "delabella";
     /// STEP/IGES: compute the exact B-rep bounds (ImportReport::brep_bounds); costs time.
     bool compute_brep_bounds = false;
     ProgressFn progress;
