@@ -11,8 +11,9 @@
 //   features: the offset lives in the double translation, never in the float vertex data.
 // * `.gltf` embeds its buffer as a base64 data URI rather than a `.bin` beside it: one file is
 //   one atomic rename (AtomicFile), and nothing can be left half-written next to it.
-// * Indices are UNSIGNED_SHORT when every index fits below 65535 (65535 itself is the
-//   primitive-restart value, which the Khronos validator rejects), else UNSIGNED_INT.
+// * Indices are UNSIGNED_SHORT wherever a primitive's vertex span fits below 65535 (65535
+//   itself is the primitive-restart value, which the Khronos validator rejects); bigger
+//   primitives are cut into runs that fit (see build_primitives), else UNSIGNED_INT.
 #include "cad2sg/converters/gltf_writer.h"
 
 #include <spdlog/spdlog.h>
@@ -26,6 +27,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <span>
 #include <utility>
 
 #include <glm/gtc/quaternion.hpp>
@@ -51,8 +53,9 @@ public:
     explicit BufferWriter(tinygltf::Model& m) : model_(m) {
         if (model_.buffers.empty()) model_.buffers.emplace_back();
     }
-    /// Returns the new buffer view's index. `target` 0 = none (Draco payloads).
-    int add_view(const void* data, size_t bytes, int target) {
+    /// Returns the new buffer view's index. `target` 0 = none (Draco payloads). `stride`
+    /// must be given for vertex data that several accessors share.
+    int add_view(const void* data, size_t bytes, int target, int stride = 0) {
         auto& buf = model_.buffers[0].data;
         const size_t offset = buf.size();
         if (offset + bytes + 4 > kMaxBufferBytes)
@@ -65,6 +68,7 @@ public:
         v.byteOffset = offset;
         v.byteLength = bytes;
         v.target = target;
+        v.byteStride = stride;  // 0 = not written (tightly packed)
         model_.bufferViews.push_back(std::move(v));
         return static_cast<int>(model_.bufferViews.size() - 1);
     }
@@ -340,55 +344,123 @@ private:
             return;
         }
 
-        // Shared vertex accessors for all primitives of the mesh.
-        std::map<std::string, int> attrs;
-        {
-            auto [mn, mx] = position_min_max(mesh.positions);
-            const int v = buffer_.add_view(mesh.positions.data(), nv * sizeof(glm::vec3), kArrayBuffer);
-            attrs["POSITION"] = add_accessor(model_, v, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                             TINYGLTF_TYPE_VEC3, nv, std::move(mn), std::move(mx));
-        }
-        if (has_n) {
-            const auto n = unit_normals(mesh.normals, repaired_normals_);
-            const int v = buffer_.add_view(n.data(), nv * sizeof(glm::vec3), kArrayBuffer);
-            attrs["NORMAL"] = add_accessor(model_, v, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                           TINYGLTF_TYPE_VEC3, nv);
-        }
-        if (has_t) {
-            const int v = buffer_.add_view(mesh.texcoords.data(), nv * sizeof(glm::vec2), kArrayBuffer);
-            attrs["TEXCOORD_0"] = add_accessor(model_, v, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                               TINYGLTF_TYPE_VEC2, nv);
-        }
-        if (has_c) {
-            const auto c = clamped_colors(mesh.colors);
-            const int v = buffer_.add_view(c.data(), nv * sizeof(glm::vec4), kArrayBuffer);
-            attrs["COLOR_0"] = add_accessor(model_, v, 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                            TINYGLTF_TYPE_VEC4, nv);
-        }
-
-        // One index buffer view per mesh; one index accessor per primitive into it.
-        const bool u16 = nv < 65535;
-        int view;
-        if (u16) {
-            std::vector<uint16_t> i16(mesh.indices.begin(), mesh.indices.end());
-            view = buffer_.add_view(i16.data(), i16.size() * 2, kElementArrayBuffer);
-        } else {
-            view = buffer_.add_view(mesh.indices.data(), mesh.indices.size() * 4, kElementArrayBuffer);
-        }
-        const size_t comp = u16 ? 2 : 4;
+        // Index ranges: a primitive whose vertices all fit below 65535 (the restart value)
+        // gets 16-bit indices. A bigger one is cut, in triangle order, into runs whose vertex
+        // span stays below that, each with 16-bit indices relative to the run's lowest vertex
+        // and vertex accessors that start there (same buffer views, an accessor byteOffset):
+        // tessellated faces keep their vertices together, so a 1.2 M-index part becomes a few
+        // runs and half its index bytes. Where the spans are scattered (runs would be short),
+        // the primitive keeps 32-bit indices.
+        struct Run {
+            uint32_t lo = 0, hi = 0;  ///< vertex span
+            size_t offset = 0;        ///< into i16 or i32, elements
+            uint32_t count = 0;
+            bool u16 = true;
+            int32_t material = 0;
+        };
+        std::vector<Run> runs;
+        std::vector<uint16_t> i16;
+        std::vector<uint32_t> i32;
+        constexpr uint32_t kSpan = 65535;  // lo..hi must satisfy hi - lo < kSpan
+        constexpr uint32_t kMinRunTriangles = 2048;
         for (const Primitive& p : mesh.primitives) {
             if (p.index_count < 3 ||
                 static_cast<size_t>(p.first_index) + p.index_count > mesh.indices.size())
                 continue;
+            const uint32_t count = p.index_count - p.index_count % 3;
+            const uint32_t* idx = mesh.indices.data() + p.first_index;
+            std::vector<Run> mine;
+            if (nv <= kSpan) {
+                mine.push_back({0, static_cast<uint32_t>(nv - 1), 0, count, true, p.material});
+            } else {
+                Run r{UINT32_MAX, 0, 0, 0, true, p.material};
+                for (uint32_t t = 0; t < count; t += 3) {
+                    const uint32_t lo = std::min({r.lo, idx[t], idx[t + 1], idx[t + 2]});
+                    const uint32_t hi = std::max({r.hi, idx[t], idx[t + 1], idx[t + 2]});
+                    if (r.count > 0 && hi - lo >= kSpan) {
+                        mine.push_back(r);
+                        r = Run{UINT32_MAX, 0, t, 0, true, p.material};
+                        r.lo = std::min({idx[t], idx[t + 1], idx[t + 2]});
+                        r.hi = std::max({idx[t], idx[t + 1], idx[t + 2]});
+                    } else {
+                        r.lo = lo;
+                        r.hi = hi;
+                    }
+                    r.count += 3;
+                }
+                if (r.count > 0) mine.push_back(r);
+                // One triangle alone may span more than 65535 vertices, and many short runs
+                // cost more accessors than they save: keep 32 bits then.
+                const bool scattered = std::any_of(mine.begin(), mine.end(), [](const Run& x) {
+                    return x.hi - x.lo >= kSpan;
+                }) || mine.size() > 1 + count / (3 * kMinRunTriangles);
+                if (scattered)
+                    mine.assign(1, Run{0, static_cast<uint32_t>(nv - 1), 0, count, false,
+                                       p.material});
+            }
+            for (Run& r : mine) {
+                const uint32_t* src = idx + r.offset;
+                if (r.u16) {
+                    r.offset = i16.size();
+                    for (uint32_t k = 0; k < r.count; ++k)
+                        i16.push_back(static_cast<uint16_t>(src[k] - r.lo));
+                } else {
+                    r.offset = i32.size();
+                    i32.insert(i32.end(), src, src + r.count);
+                }
+                runs.push_back(r);
+            }
+        }
+        if (runs.empty()) return;
+
+        // One buffer view per vertex attribute of the mesh; accessors per vertex span.
+        std::vector<glm::vec3> normals;
+        std::vector<glm::vec4> colors;
+        if (has_n) normals = unit_normals(mesh.normals, repaired_normals_);
+        if (has_c) colors = clamped_colors(mesh.colors);
+        auto vertex_view = [&](const void* data, size_t elem) {
+            return buffer_.add_view(data, nv * elem, kArrayBuffer, static_cast<int>(elem));
+        };
+        const int pos_view = vertex_view(mesh.positions.data(), sizeof(glm::vec3));
+        const int nrm_view = has_n ? vertex_view(normals.data(), sizeof(glm::vec3)) : -1;
+        const int tex_view = has_t ? vertex_view(mesh.texcoords.data(), sizeof(glm::vec2)) : -1;
+        const int col_view = has_c ? vertex_view(colors.data(), sizeof(glm::vec4)) : -1;
+        const int i16_view =
+            i16.empty() ? -1 : buffer_.add_view(i16.data(), i16.size() * 2, kElementArrayBuffer);
+        const int i32_view =
+            i32.empty() ? -1 : buffer_.add_view(i32.data(), i32.size() * 4, kElementArrayBuffer);
+        std::map<std::pair<uint32_t, uint32_t>, std::map<std::string, int>> spans;
+        auto attributes = [&](uint32_t lo, uint32_t hi) -> const std::map<std::string, int>& {
+            auto [it, fresh] = spans.try_emplace({lo, hi});
+            if (!fresh) return it->second;
+            auto& attrs = it->second;
+            const size_t n = size_t(hi) - lo + 1;
+            auto [mn, mx] = position_min_max(std::span(mesh.positions).subspan(lo, n));
+            attrs["POSITION"] = add_accessor(model_, pos_view, lo * sizeof(glm::vec3),
+                                             TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n,
+                                             std::move(mn), std::move(mx));
+            if (has_n)
+                attrs["NORMAL"] = add_accessor(model_, nrm_view, lo * sizeof(glm::vec3),
+                                               TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
+            if (has_t)
+                attrs["TEXCOORD_0"] = add_accessor(model_, tex_view, lo * sizeof(glm::vec2),
+                                                   TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                                   TINYGLTF_TYPE_VEC2, n);
+            if (has_c)
+                attrs["COLOR_0"] = add_accessor(model_, col_view, lo * sizeof(glm::vec4),
+                                                TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, n);
+            return attrs;
+        };
+        for (const Run& r : runs) {
             tinygltf::Primitive gp;
             gp.mode = TINYGLTF_MODE_TRIANGLES;
-            gp.attributes = attrs;
+            gp.attributes = attributes(r.u16 ? r.lo : 0, r.u16 ? r.hi : uint32_t(nv - 1));
             gp.indices = add_accessor(
-                model_, view, size_t(p.first_index) * comp,
-                u16 ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
-                TINYGLTF_TYPE_SCALAR, p.index_count - p.index_count % 3);
+                model_, r.u16 ? i16_view : i32_view, r.offset * (r.u16 ? 2 : 4),
+                r.u16 ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
+                TINYGLTF_TYPE_SCALAR, r.count);
             e.prims.push_back(std::move(gp));
-            e.material.push_back(p.material);
+            e.material.push_back(r.material);
         }
     }
 

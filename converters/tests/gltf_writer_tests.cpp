@@ -140,21 +140,23 @@ TEST(GltfWriter, NodesCarryPartMetadataAndTrs) {
     EXPECT_FALSE(mirrored.contains("matrix"));
 }
 
-TEST(GltfWriter, FarPartKeepsDoubleTranslationAndBigMeshUses32BitIndices) {
+TEST(GltfWriter, FarPartKeepsDoubleTranslationAndBigMeshUses16BitRuns) {
     const Scene s = test::make_far_scene();
     const fs::path out = temp_dir() / "far.glb";
     const GltfWriteReport r = write_gltf(s, out);
     const nlohmann::json j = gltf_json(out);
     EXPECT_EQ(r.gltf_meshes, 2u);  // the empty mesh produces no glTF mesh
-    bool saw_u32 = false, saw_u16 = false;
-    for (const auto& m : j["meshes"])
+    for (const auto& m : j["meshes"]) {
+        // The 300 x 300 grid (90,000 vertices) is cut into runs of at most 65,535
+        // vertices, each with 16-bit indices and its own window of the vertex views.
+        if (m.value("name", "") == "big_grid") EXPECT_GE(m["primitives"].size(), 2u);
         for (const auto& p : m["primitives"]) {
-            const int ct = j["accessors"][p["indices"].get<int>()]["componentType"];
-            saw_u32 |= ct == 5125;
-            saw_u16 |= ct == 5123;
+            const auto& idx = j["accessors"][p["indices"].get<int>()];
+            EXPECT_EQ(idx["componentType"].get<int>(), 5123);
+            const auto& pos = j["accessors"][p["attributes"]["POSITION"].get<int>()];
+            EXPECT_LE(pos["count"].get<int>(), 65535);  // indices 0..65534
         }
-    EXPECT_TRUE(saw_u32);
-    EXPECT_TRUE(saw_u16);
+    }
     for (const auto& n : j["nodes"]) {
         if (n.value("name", "") == "plant") {
             EXPECT_EQ(n["translation"][0].get<double>(), 1.0e6);
@@ -163,6 +165,46 @@ TEST(GltfWriter, FarPartKeepsDoubleTranslationAndBigMeshUses32BitIndices) {
             EXPECT_FALSE(n.contains("mesh"));
         }
     }
+    // Read back, the runs share one vertex range again: the same vertices and triangles.
+    const Scene back = read_back(out);
+    size_t grid_vertices = 0, grid_triangles = 0;
+    for (const Mesh& m : back.meshes)
+        if (m.name == "big_grid") {
+            grid_vertices = m.positions.size();
+            grid_triangles = m.indices.size() / 3;
+            for (uint32_t i = 0; i < m.positions.size(); i += 4999)
+                EXPECT_EQ(m.positions[i], s.meshes[2].positions[i]) << i;
+        }
+    EXPECT_EQ(grid_vertices, 90000u);
+    EXPECT_EQ(grid_triangles, 2u * 299u * 299u);
+}
+
+TEST(GltfWriter, BigMeshWithScatteredIndicesKeeps32Bits) {
+    // Every triangle joins both ends of a 70,000-vertex array: no run of triangles stays
+    // within 65,535 vertices, so the indices stay UNSIGNED_INT and nothing is lost.
+    SceneBuilder b("scatter");
+    Mesh m = test::make_grid(2, 1.0f, "scatter");
+    m.positions.clear();
+    m.indices.clear();
+    const uint32_t n = 70000;
+    for (uint32_t i = 0; i < n; ++i)
+        m.positions.emplace_back(float(i % 100), float(i / 100), float(i % 7));
+    for (uint32_t i = 0; i + 1 < n / 2; ++i) m.indices.insert(m.indices.end(), {i, i + 1, n - 1 - i});
+    m.compute_bounds();
+    const size_t triangles = m.indices.size() / 3;
+    const auto id = static_cast<int32_t>(b.add_mesh(std::move(m)));
+    b.add_node(0, NodeKind::Geometry, "part", glm::dmat4(1.0), id, "part");
+    const fs::path out = temp_dir() / "scatter.glb";
+    write_gltf(b.build("scatter"), out);
+    const nlohmann::json j = gltf_json(out);
+    ASSERT_EQ(j["meshes"][0]["primitives"].size(), 1u);
+    EXPECT_EQ(j["accessors"][j["meshes"][0]["primitives"][0]["indices"].get<int>()]["componentType"]
+                  .get<int>(),
+              5125);
+    const Scene back = read_back(out);
+    ASSERT_EQ(back.meshes.size(), 1u);
+    EXPECT_EQ(back.meshes[0].positions.size(), size_t(n));
+    EXPECT_EQ(back.meshes[0].indices.size() / 3, triangles);
 }
 
 TEST(GltfWriter, BadPathThrowsOutputErrorAndLeavesNothing) {

@@ -297,12 +297,19 @@ private:
     /// Reads accessor `index` as `comps`-component floats (normalized integers are scaled,
     /// KHR_mesh_quantization style), or as integers when `as_index`. Every byte is
     /// bounds-checked against the buffer view.
+    /// `first`/`take` read elements [first, first + take) counted from the accessor's first
+    /// element (take < 0: to its end); a window may start before it, in the same view.
     std::vector<double> read_accessor(int64_t index, int comps_wanted, bool as_index, size_t& count_out,
-                                      const std::string& who) const {
+                                      const std::string& who, int64_t first = 0,
+                                      int64_t take = -1) const {
         const std::string aw = "accessors[" + std::to_string(index) + "]";
         const json& a = array_at("accessors", index, who);
         const int64_t ct = require_int(a, "componentType", aw);
-        const int64_t count = require_int(a, "count", aw);
+        const int64_t full_count = require_int(a, "count", aw);
+        // A window may reach outside the accessor's own elements, within its buffer view
+        // (the view bounds are checked below).
+        const int64_t count = take >= 0 ? take : full_count - first;
+        if (count < 0) fail(aw + ": element window out of range");
         const int csize = component_size(ct);
         const int comps = type_components(get_string(a, "type"));
         if (!csize) fail(aw + ": unknown componentType " + std::to_string(ct));
@@ -310,17 +317,18 @@ private:
         if (comps != comps_wanted && !(comps_wanted == 4 && comps == 3))
             fail(aw + ": type " + get_string(a, "type") + " where " + std::to_string(comps_wanted) +
                  " components are expected");
-        if (count < 0) fail(aw + ": negative count");
+        if (full_count < 0) fail(aw + ": negative count");
         if (a.contains("sparse")) fail(aw + ": sparse accessors are not supported");
         const bool normalized = a.contains("normalized") && a["normalized"].is_boolean() && a["normalized"].get<bool>();
         count_out = static_cast<size_t>(count);
         std::vector<double> out(count_out * size_t(comps), 0.0);
         if (!a.contains("bufferView")) return out;  // all zeros, as the spec says
         const View v = view(require_int(a, "bufferView", aw), aw);
-        const int64_t off = get_int(a, "byteOffset", 0, aw);
         const size_t elem = size_t(csize) * size_t(comps);
         const size_t stride = v.stride ? v.stride : elem;
-        if (off < 0) fail(aw + ": negative byteOffset");
+        if (get_int(a, "byteOffset", 0, aw) < 0) fail(aw + ": negative byteOffset");
+        const int64_t off = get_int(a, "byteOffset", 0, aw) + first * int64_t(stride);
+        if (off < 0) fail(aw + ": element window out of range");
         if (count > 0) {
             const uint64_t end = uint64_t(off) + uint64_t(stride) * uint64_t(count - 1) + elem;
             if (end > v.size || stride < elem)
@@ -448,11 +456,93 @@ private:
         return ref;
     }
 
+    /// A primitive's vertex attributes as one window of buffer views: every attribute a
+    /// plain (not sparse) accessor with a buffer view, all the same count and the same first
+    /// element in their views. `key` names the views and layouts, not the offsets.
+    struct VertexWindow {
+        std::string key;
+        int64_t start = 0, count = 0;
+    };
+    std::optional<VertexWindow> vertex_window(const json& attrs) const {
+        VertexWindow w;
+        bool first = true;
+        for (const auto& [name, value] : attrs.items()) {
+            if (!value.is_number_integer()) return std::nullopt;
+            const int64_t index = value.get<int64_t>();
+            if (index < 0 || !doc_.contains("accessors") || !doc_["accessors"].is_array() ||
+                static_cast<size_t>(index) >= doc_["accessors"].size())
+                return std::nullopt;
+            const json& a = doc_["accessors"][static_cast<size_t>(index)];
+            if (!a.is_object() || a.contains("sparse") || !a.contains("bufferView") ||
+                !a["bufferView"].is_number_integer() || !a.contains("count") ||
+                !a["count"].is_number_integer() || !a.contains("componentType") ||
+                !a["componentType"].is_number_integer())
+                return std::nullopt;
+            const int64_t bv = a["bufferView"].get<int64_t>();
+            if (bv < 0 || !doc_.contains("bufferViews") || !doc_["bufferViews"].is_array() ||
+                static_cast<size_t>(bv) >= doc_["bufferViews"].size())
+                return std::nullopt;
+            const json& v = doc_["bufferViews"][static_cast<size_t>(bv)];
+            const int csize = component_size(a["componentType"].get<int64_t>());
+            const int comps = type_components(get_string(a, "type"));
+            const int64_t off = a.contains("byteOffset") && a["byteOffset"].is_number_integer()
+                                    ? a["byteOffset"].get<int64_t>()
+                                    : 0;
+            int64_t stride = v.is_object() && v.contains("byteStride") &&
+                                     v["byteStride"].is_number_integer()
+                                 ? v["byteStride"].get<int64_t>()
+                                 : 0;
+            if (stride == 0) stride = int64_t(csize) * comps;
+            if (stride <= 0 || off < 0) return std::nullopt;
+            const int64_t start = off / stride, count = a["count"].get<int64_t>();
+            if (first) {
+                w.start = start;
+                w.count = count;
+                first = false;
+            } else if (start != w.start || count != w.count) {
+                return std::nullopt;
+            }
+            const bool normalized = a.contains("normalized") && a["normalized"].is_boolean() &&
+                                    a["normalized"].get<bool>();
+            w.key += name + ':' + std::to_string(bv) + ',' + std::to_string(off % stride) + ',' +
+                     std::to_string(csize) + ',' + std::to_string(comps) + ',' +
+                     (normalized ? "n;" : "u;");
+        }
+        if (first) return std::nullopt;
+        return w;
+    }
+    std::vector<double> read_attribute(const json& attrs, const char* name, int comps, size_t& n,
+                                       const std::string& pw, int64_t first, int64_t take) const {
+        return read_accessor(require_int(attrs, name, pw + ".attributes"), comps, false, n, pw,
+                             first, take);
+    }
+
     Mesh build_mesh(const json& gm, const std::string& mw) {
         Mesh mesh;
         mesh.name = get_string(gm, "name");
-        // Primitives that use the same vertex accessors share one vertex range.
+        // Primitives that use the same vertex accessors share one vertex range; so do
+        // primitives whose accessors are windows of the same buffer views (cad2sg cuts big
+        // parts into 16-bit-index runs that way): their union is read once.
         std::map<std::string, uint32_t> vertex_base;
+        struct Union {
+            int64_t lo = INT64_MAX, hi = 0;
+            int64_t base = -1;  ///< mesh vertex of element `lo`, once read
+        };
+        std::map<std::string, Union> unions;
+        std::vector<std::optional<VertexWindow>> windows(gm["primitives"].size());
+        for (size_t p = 0; p < gm["primitives"].size(); ++p) {
+            const json& prim = gm["primitives"][p];
+            if (!prim.is_object() || get_int(prim, "mode", 4, mw) != 4 ||
+                !prim.contains("attributes") || !prim["attributes"].is_object() ||
+                (prim.contains("extensions") && prim["extensions"].is_object() &&
+                 prim["extensions"].contains(kDracoExt)))
+                continue;
+            windows[p] = vertex_window(prim["attributes"]);
+            if (!windows[p]) continue;
+            Union& u = unions[windows[p]->key];
+            u.lo = std::min(u.lo, windows[p]->start);
+            u.hi = std::max(u.hi, windows[p]->start + windows[p]->count);
+        }
         for (size_t p = 0; p < gm["primitives"].size(); ++p) {
             const std::string pw = mw + ".primitives[" + std::to_string(p) + "]";
             const json& prim = gm["primitives"][p];
@@ -471,16 +561,26 @@ private:
             if (draco) {
                 decode_draco_primitive(prim, pw, mesh);
             } else {
-                const std::string akey = prim["attributes"].dump();
-                uint32_t base;
-                if (auto it = vertex_base.find(akey); it != vertex_base.end()) {
-                    base = it->second;
+                uint32_t base, nv;
+                if (const auto& w = windows[p]) {
+                    Union& u = unions[w->key];
+                    if (u.base < 0) {
+                        u.base = static_cast<int64_t>(mesh.positions.size());
+                        read_vertices(prim["attributes"], pw, mesh, u.lo - w->start, u.hi - u.lo);
+                    }
+                    base = static_cast<uint32_t>(u.base + (w->start - u.lo));
+                    nv = static_cast<uint32_t>(w->count);
                 } else {
-                    base = static_cast<uint32_t>(mesh.positions.size());
-                    read_vertices(prim["attributes"], pw, mesh);
-                    vertex_base.emplace(akey, base);
+                    const std::string akey = prim["attributes"].dump();
+                    if (auto it = vertex_base.find(akey); it != vertex_base.end()) {
+                        base = it->second;
+                    } else {
+                        base = static_cast<uint32_t>(mesh.positions.size());
+                        read_vertices(prim["attributes"], pw, mesh);
+                        vertex_base.emplace(akey, base);
+                    }
+                    nv = static_cast<uint32_t>(mesh.positions.size()) - base;
                 }
-                const uint32_t nv = static_cast<uint32_t>(mesh.positions.size()) - base;
                 if (prim.contains("indices")) {
                     size_t n = 0;
                     const auto idx = read_accessor(require_int(prim, "indices", pw), 1, true, n, pw);
@@ -506,9 +606,12 @@ private:
 
     /// Appends one set of vertex attributes (POSITION and, if present, NORMAL, TEXCOORD_0,
     /// COLOR_0, each as long as POSITION).
-    void read_vertices(const json& attrs, const std::string& pw, Mesh& mesh) {
+    /// `first`/`take` as in read_accessor, relative to these accessors (first may be
+    /// negative: elements before the accessor's own window, in the same buffer view).
+    void read_vertices(const json& attrs, const std::string& pw, Mesh& mesh, int64_t first = 0,
+                       int64_t take = -1) {
         size_t n = 0;
-        const auto pos = read_accessor(require_int(attrs, "POSITION", pw + ".attributes"), 3, false, n, pw);
+        const auto pos = read_attribute(attrs, "POSITION", 3, n, pw, first, take);
         const size_t before = mesh.positions.size();
         for (size_t i = 0; i < n; ++i) {
             const glm::vec3 p(float(pos[3 * i]), float(pos[3 * i + 1]), float(pos[3 * i + 2]));
@@ -519,7 +622,7 @@ private:
         auto optional_attr = [&](const char* name, int comps, auto&& push) {
             if (!attrs.contains(name)) return false;
             size_t m = 0;
-            const auto v = read_accessor(require_int(attrs, name, pw + ".attributes"), comps, false, m, pw);
+            const auto v = read_attribute(attrs, name, comps, m, pw, first, take);
             if (m != n) fail(pw + ": " + name + " has " + std::to_string(m) + " elements, POSITION " + std::to_string(n));
             for (size_t i = 0; i < m; ++i) push(&v[i * size_t(comps)]);
             return true;
