@@ -102,6 +102,21 @@ foreach(entry ${_si_convert})
   endforeach()
 endforeach()
 
+# The default mesher (Delabella) against the stock one (Watson) at the default deflection:
+# no face lost. On trj6_b1 and bug32314 Delabella leaves a part's faces bare and that part
+# is meshed again with Watson (`watson_remeshes`).
+foreach(entry "step/trj6_b1-ec-214.stp|1" "step/bug32314_corrupted.stp|1" "step/as1_motor.step|0"
+              "step/trj4_pm2-ec-214.stp|0" "iges/bearing.iges|0")
+  string(REPLACE "|" ";" _p "${entry}")
+  list(GET _p 0 _file)
+  list(GET _p 1 _min)
+  get_filename_component(_name ${_file} NAME_WE)
+  add_test(NAME step_iges_mesher_${_name}
+           COMMAND ${PYTHON3} ${_si_py} mesher $<TARGET_FILE:cad2sg> ${_si_c}/${_file}
+                   ${_si_out}/mesher-${_name} ${_min})
+  set_tests_properties(step_iges_mesher_${_name} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120)
+endforeach()
+
 # Bad inputs: generated ones.
 add_test(NAME step_iges_make_bad COMMAND ${PYTHON3} ${_si_py} make-bad ${_si_c} ${_si_out}/bad)
 set_tests_properties(step_iges_make_bad PROPERTIES FIXTURES_SETUP step_iges_bad LABELS "e2e;step_iges")

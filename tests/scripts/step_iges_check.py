@@ -185,6 +185,33 @@ def check_convert(cad2sg, path, out, parts, meshes, extra):
     print(f"ok read back: {parts} parts, {meshes} meshes")
 
 
+def check_mesher(cad2sg, path, out, min_remeshes):
+    """The default mesher (Delabella, Watson again for parts it leaves bare) triangulates at
+    least every face that the stock Watson mesher does, at the same deflection."""
+    counts = {}
+    for algo in ("delabella", "watson"):
+        report = f"{out}-{algo}.json"
+        p, secs = run([cad2sg, path, "-o", f"{out}-{algo}.glb", "--json", report,
+                       "--mesh-algo", algo])
+        if p.returncode != 0:
+            fail(f"--mesh-algo {algo} exited {p.returncode}: {p.stderr.strip()[-300:]}")
+        c = json.load(open(report))["import"]["counts"]
+        counts[algo] = c
+        print(f"{algo}: {c.get('triangulated_faces')}/{c.get('faces')} faces, "
+              f"{c.get('watson_remeshes', 0)} Watson remeshes, {secs:.1f} s")
+    d, w = counts["delabella"], counts["watson"]
+    if d["faces"] != w["faces"]:
+        fail(f"face counts differ: {d['faces']} vs {w['faces']}")
+    if d["triangulated_faces"] < w["triangulated_faces"]:
+        fail(f"default mesher lost faces: {d['triangulated_faces']} triangulated, "
+             f"Watson {w['triangulated_faces']}")
+    if d.get("watson_remeshes", 0) < min_remeshes:
+        fail(f"expected at least {min_remeshes} Watson remeshes, got {d.get('watson_remeshes', 0)}")
+    if w.get("watson_remeshes", 0) != 0:
+        fail("--mesh-algo watson reported Watson remeshes")
+    print("ok no face lost by the default mesher")
+
+
 def check_bad(cad2sg, path, out, text):
     if os.path.exists(out):
         os.remove(out)
@@ -219,6 +246,8 @@ def main():
         check_info(cad2sg, path, int(sys.argv[4]), int(sys.argv[5]), parse_opts(sys.argv[6:]))
     elif mode == "convert":
         check_convert(cad2sg, path, sys.argv[4], int(sys.argv[5]), int(sys.argv[6]), sys.argv[7:])
+    elif mode == "mesher":
+        check_mesher(cad2sg, path, sys.argv[4], int(sys.argv[5]))
     elif mode == "bad":
         check_bad(cad2sg, path, sys.argv[4], sys.argv[5])
     elif mode == "make-bad":
