@@ -2,6 +2,7 @@
 // Private to the OBJ reader: what the parallel parse (obj_parser.cpp) hands to the part
 // builder (obj_mesh.cpp).
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -56,8 +57,10 @@ struct PartOutput {
 };
 
 /// Triangulates, welds and (where `vn` is missing) generates normals for one part.
-/// `chunks` must hold the faces every segment names.
+/// `chunks` must hold the faces every segment names; `faces_read` (if set) is called as soon
+/// as they have been read, before normals and welding, so the caller can free them early.
 PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chunks,
-                      const Attributes& attr, double crease_angle_deg);
+                      const Attributes& attr, double crease_angle_deg,
+                      const std::function<void()>& faces_read = {});
 
 }  // namespace cad2sg::obj::detail

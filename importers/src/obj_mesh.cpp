@@ -204,7 +204,8 @@ private:
 }  // namespace
 
 PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chunks,
-                      const Attributes& attr, double crease_angle_deg) {
+                      const Attributes& attr, double crease_angle_deg,
+                      const std::function<void()>& faces_read) {
     PartOutput out;
     Mesh& mesh = out.mesh;
     mesh.name = part.name;
@@ -222,10 +223,13 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
         size_t first_tri, end_tri;
     };
     std::vector<Run> runs;
-    size_t corner_total = 0;
-    for (const auto& sg : part.segments)
-        corner_total += chunks[sg.chunk].face_start[sg.face_end] - chunks[sg.chunk].face_start[sg.face_begin];
-    tc.reserve(corner_total + corner_total / 2);
+    size_t corner_total = 0;  // after triangulation: 3 (n - 2) per n-gon
+    for (const auto& sg : part.segments) {
+        const auto& fs = chunks[sg.chunk].face_start;
+        for (uint32_t f = sg.face_begin; f < sg.face_end; ++f)
+            if (const uint32_t n = fs[f + 1] - fs[f]; n >= 3) corner_total += 3 * size_t(n - 2);
+    }
+    tc.reserve(corner_total);
     int64_t degenerate_faces = 0, zero_area_triangles = 0, bad_polygons = 0;
     bool any_vt = false;
     TriangulateScratch scratch;
@@ -265,55 +269,84 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
         }
         runs.back().end_tri = tc.size() / 3;
     }
+    if (faces_read) faces_read();
     const size_t ntri = tc.size() / 3;
     if (degenerate_faces) out.counts["degenerate_faces"] = degenerate_faces;
     if (zero_area_triangles) out.counts["polygons_with_collinear_corners"] = zero_area_triangles;
     if (bad_polygons) out.counts["self_intersecting_polygons"] = bad_polygons;
     if (ntri == 0) return out;
 
-    // 2. Normals: corners without a usable `vn` get a generated one.
+    // 2. Normals: corners without a usable `vn` get a generated one. Its id replaces the
+    //    corner's vn, tagged with kGenerated (the file's vn indices stay below 2^31).
+    constexpr uint32_t kGenerated = 0x80000000u;
     int64_t zero_normals = 0;
-    std::vector<uint32_t> missing;  // corner ids
-    for (size_t c = 0; c < tc.size(); ++c) {
-        uint32_t& vn = tc[c].vn;
-        if (vn != kNone) {
-            const float* q = N + 3 * size_t(vn);
+    size_t missing = 0;
+    uint32_t vmin = kNone, vmax = 0;  // positions of the corners that need a normal
+    for (Corner& k : tc) {
+        if (k.vn != kNone) {
+            const float* q = N + 3 * size_t(k.vn);
             if (!(double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] > 1e-30)) {
-                vn = kNone;
+                k.vn = kNone;
                 ++zero_normals;
             }
         }
-        if (vn == kNone) missing.push_back(static_cast<uint32_t>(c));
+        if (k.vn == kNone) {
+            ++missing;
+            vmin = std::min(vmin, k.v);
+            vmax = std::max(vmax, k.v);
+        }
     }
     if (zero_normals) out.counts["zero_normals"] = zero_normals;
-    std::vector<uint32_t> gen_id;              // per corner in `missing` order
-    std::vector<glm::dvec3> gen_normal;        // per cluster
-    if (!missing.empty()) {
+    std::vector<glm::dvec3> gen_normal;  // per cluster
+    if (missing > 0) {
         out.counts["parts_with_generated_normals"] = 1;
         std::vector<glm::dvec3> tri_n(ntri);
         for (size_t t = 0; t < ntri; ++t) {
             const glm::dvec3 a = pos(tc[3 * t].v);
             tri_n[t] = glm::cross(pos(tc[3 * t + 1].v) - a, pos(tc[3 * t + 2].v) - a);
         }
-        // Sort the corners by position id; runs of one position are clustered.
-        std::vector<uint64_t> order(missing.size());
-        for (size_t k = 0; k < missing.size(); ++k)
-            order[k] = (uint64_t(tc[missing[k]].v) << 32) | uint64_t(missing[k]);
-        std::sort(order.begin(), order.end());
+        // The corners of each position, in corner order: a counting sort over the part's
+        // position range where that range is compact (an OBJ object's `v` lines usually
+        // precede its faces), else a sort of (position, corner) pairs.
+        std::vector<uint32_t> by_pos;     // corner ids grouped by position
+        std::vector<uint32_t> group_end;  // exclusive end in by_pos of each group
+        by_pos.reserve(missing);
+        const size_t range = size_t(vmax) - vmin + 1;
+        if (range <= 2 * missing + 1024) {
+            std::vector<uint32_t> start(range + 1, 0);
+            for (const Corner& k : tc)
+                if (k.vn == kNone) ++start[k.v - vmin + 1];
+            for (size_t i = 1; i <= range; ++i) start[i] += start[i - 1];
+            by_pos.resize(missing);
+            std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+            for (size_t c = 0; c < tc.size(); ++c)
+                if (tc[c].vn == kNone) by_pos[fill[tc[c].v - vmin]++] = static_cast<uint32_t>(c);
+            fill = {};
+            for (size_t i = 1; i <= range; ++i)
+                if (start[i] != start[i - 1]) group_end.push_back(start[i]);
+        } else {
+            std::vector<uint64_t> order;
+            order.reserve(missing);
+            for (size_t c = 0; c < tc.size(); ++c)
+                if (tc[c].vn == kNone) order.push_back((uint64_t(tc[c].v) << 32) | uint64_t(c));
+            std::sort(order.begin(), order.end());
+            for (size_t k = 0; k < order.size(); ++k) {
+                by_pos.push_back(static_cast<uint32_t>(order[k] & 0xFFFFFFFFu));
+                if (k + 1 == order.size() || (order[k + 1] >> 32) != (order[k] >> 32))
+                    group_end.push_back(static_cast<uint32_t>(k + 1));
+            }
+        }
         const double cos_crease = std::cos(crease_angle_deg * 3.14159265358979323846 / 180.0);
-        std::vector<uint32_t> cluster_of_corner(tc.size(), kNone);
         struct Cluster {
             glm::dvec3 sum;
             uint32_t id;
         };
         std::vector<Cluster> local_clusters;
-        for (size_t a = 0; a < order.size();) {
-            size_t b = a;
-            const uint32_t v = static_cast<uint32_t>(order[a] >> 32);
-            while (b < order.size() && static_cast<uint32_t>(order[b] >> 32) == v) ++b;
+        size_t a = 0;
+        for (const uint32_t b : group_end) {
             local_clusters.clear();
             for (size_t k = a; k < b; ++k) {
-                const uint32_t c = static_cast<uint32_t>(order[k] & 0xFFFFFFFFu);
+                const uint32_t c = by_pos[k];
                 const glm::dvec3 nt = tri_n[c / 3];
                 const double lt = glm::length(nt);
                 Cluster* hit = nullptr;
@@ -330,12 +363,11 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
                     hit = &local_clusters.back();
                 }
                 hit->sum += nt;
-                cluster_of_corner[c] = hit->id;
+                tc[c].vn = kGenerated | hit->id;
             }
             for (const auto& cl : local_clusters) gen_normal[cl.id] = cl.sum;
             a = b;
         }
-        gen_id = std::move(cluster_of_corner);
     }
 
     // 3. Weld (position, texcoord, normal source), emitting indices grouped by material.
@@ -354,7 +386,9 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
             run_done[q] = true;
             for (size_t c = 3 * runs[q].first_tri; c < 3 * runs[q].end_tri; ++c) {
                 const Corner& k = tc[c];
-                const uint64_t nsrc = k.vn != kNone ? uint64_t(k.vn) : ((uint64_t(1) << 32) | gen_id[c]);
+                const uint64_t nsrc = (k.vn & kGenerated) == 0
+                                          ? uint64_t(k.vn)
+                                          : ((uint64_t(1) << 32) | (k.vn & ~kGenerated));
                 mesh.indices.push_back(table.insert({k.v, k.vt, nsrc}, keys));
             }
         }

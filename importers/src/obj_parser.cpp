@@ -667,6 +667,8 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
     }
     if (std::max({nv, nvt, nvn}) >= kNone)
         throw InputError(file, "more than 4294967294 vertices, normals or texture coordinates");
+    if (nvn >= 0x80000000u)  // build_part tags generated normals with bit 31
+        throw InputError(file, "more than 2147483647 normals (vn)");
 
     Attributes attr;
     attr.vertex_count = nv;
@@ -861,9 +863,10 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
     std::vector<PartOutput> built(parts.size());
     std::atomic<size_t> parts_done{0};
     parallel_for(parts.size(), threads, [&](size_t i) {
-        built[i] = build_part(parts[i], chunk_faces, attr, opt.crease_angle_deg);
-        for (const auto& s : parts[i].segments)
-            if (--users[s.chunk] == 0) chunk_faces[s.chunk].release();
+        built[i] = build_part(parts[i], chunk_faces, attr, opt.crease_angle_deg, [&] {
+            for (const auto& s : parts[i].segments)
+                if (--users[s.chunk] == 0) chunk_faces[s.chunk].release();
+        });
         if (opt.progress)
             opt.progress("building OBJ parts", 0.8 + 0.2 * double(++parts_done) / double(parts.size()));
     });
