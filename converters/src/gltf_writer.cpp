@@ -20,14 +20,18 @@
 #include <tiny_gltf.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <fstream>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <span>
+#include <thread>
 #include <utility>
 
 #include <glm/gtc/quaternion.hpp>
@@ -204,6 +208,7 @@ public:
         if (opt_.draco) {
             model_.extensionsUsed.push_back(kDracoExt);
             model_.extensionsRequired.push_back(kDracoExt);
+            encode_all_draco();
         }
 
         const size_t n = scene_.node_count();
@@ -340,7 +345,7 @@ private:
         const bool has_t = mesh.texcoords.size() == nv;
         const bool has_c = mesh.colors.size() == nv;
         if (opt_.draco) {
-            build_draco_primitives(mesh, has_n, has_t, has_c, e);
+            build_draco_primitives(mesh_id, e);
             return;
         }
 
@@ -464,10 +469,28 @@ private:
         }
     }
 
-    /// Draco: every primitive gets its own compacted vertex set, encoded into one buffer
-    /// view; its accessors keep count/type/min/max but have no bufferView (the spec's rule).
-    void build_draco_primitives(const Mesh& mesh, bool has_n, bool has_t, bool has_c, MeshEntry& e) {
+    /// One primitive encoded by Draco, with its Scene material.
+    struct DracoEncoded {
+        detail::DracoPrimitiveOutput enc;
+        int32_t material = 0;
+    };
+    struct DracoMesh {
+        std::vector<DracoEncoded> prims;
+        size_t repaired_normals = 0;
+        bool has_n = false, has_t = false, has_c = false;
+    };
+
+    /// Draco: every primitive gets its own compacted vertex set, encoded on its own. Pure (no
+    /// model state), so the meshes are encoded in parallel before the model is built.
+    static DracoMesh encode_draco_mesh(const Mesh& mesh, const GltfWriteOptions& opt) {
+        DracoMesh out;
         const size_t nv = mesh.positions.size();
+        if (nv == 0 || mesh.indices.empty()) return out;
+        const bool has_n = out.has_n = mesh.normals.size() == nv;
+        const bool has_t = out.has_t = mesh.texcoords.size() == nv;
+        const bool has_c = out.has_c = mesh.colors.size() == nv;
+        for (uint32_t idx : mesh.indices)
+            if (idx >= nv) return out;  // build_primitives reports it
         std::vector<uint32_t> remap(nv, UINT32_MAX);
         for (const Primitive& p : mesh.primitives) {
             if (p.index_count < 3 ||
@@ -495,11 +518,50 @@ private:
                 if (has_c) col.push_back(mesh.colors[v]);
                 remap[v] = UINT32_MAX;  // reset for the next primitive
             }
-            if (has_n) nrm = unit_normals(nrm, repaired_normals_);
+            if (has_n) nrm = unit_normals(nrm, out.repaired_normals);
             if (has_c) col = clamped_colors(col);
-
             detail::DracoPrimitiveInput in{pos, nrm, tex, col, idx};
-            detail::DracoPrimitiveOutput enc = detail::draco_encode_primitive(in, opt_);
+            out.prims.push_back({detail::draco_encode_primitive(in, opt), p.material});
+        }
+        return out;
+    }
+
+    /// Encodes every mesh with Draco, the meshes spread over the cores. An OutputError of a
+    /// worker is rethrown here.
+    void encode_all_draco() {
+        draco_.assign(scene_.meshes.size(), {});
+        const size_t n = scene_.meshes.size();
+        const unsigned workers =
+            static_cast<unsigned>(std::min<size_t>(n, std::max(1u, std::thread::hardware_concurrency())));
+        std::atomic<size_t> next{0};
+        std::mutex error_mutex;
+        std::exception_ptr error;
+        auto work = [&] {
+            for (size_t i; (i = next++) < n;) {
+                try {
+                    draco_[i] = encode_draco_mesh(scene_.meshes[i], opt_);
+                } catch (...) {
+                    std::lock_guard<std::mutex> g(error_mutex);
+                    if (!error) error = std::current_exception();
+                    next = n;
+                }
+            }
+        };
+        std::vector<std::thread> pool;
+        for (unsigned w = 1; w < workers; ++w) pool.emplace_back(work);
+        work();
+        for (auto& t : pool) t.join();
+        if (error) std::rethrow_exception(error);
+    }
+
+    /// The glTF primitives of a mesh encoded by encode_all_draco: each its own buffer view;
+    /// its accessors keep count/type/min/max but have no bufferView (the spec's rule).
+    void build_draco_primitives(size_t mesh_id, MeshEntry& e) {
+        DracoMesh& dm = draco_[mesh_id];
+        const bool has_n = dm.has_n, has_t = dm.has_t, has_c = dm.has_c;
+        repaired_normals_ += dm.repaired_normals;
+        for (DracoEncoded& de : dm.prims) {
+            detail::DracoPrimitiveOutput& enc = de.enc;
             draco_max_ = std::max(draco_max_, enc.max_error);
             draco_sum_sq_ += enc.sum_squared_error;
             draco_samples_ += enc.error_samples;
@@ -538,8 +600,9 @@ private:
             ext["attributes"] = tinygltf::Value(std::move(ext_attrs));
             gp.extensions[kDracoExt] = tinygltf::Value(std::move(ext));
             e.prims.push_back(std::move(gp));
-            e.material.push_back(p.material);
+            e.material.push_back(de.material);
         }
+        dm = {};  // the encoded bytes are in the buffer now
     }
 
     const Scene& scene_;
@@ -547,6 +610,7 @@ private:
     tinygltf::Model& model_;
     BufferWriter buffer_;
     std::vector<MeshEntry> cache_;
+    std::vector<DracoMesh> draco_;  ///< per Scene mesh, filled by encode_all_draco
     std::map<std::pair<size_t, int32_t>, int> variants_;
     int default_material_ = -1;
     size_t repaired_normals_ = 0;
