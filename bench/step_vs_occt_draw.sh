@@ -63,9 +63,9 @@ TCL
   size=$(( $(stat -c %s "$OUT/$n-occt.glb" 2>/dev/null || echo 0) / 1024 ))
   printf "| %s | occt-draw | %s | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$r" "$m" "$w" "$wall" "$cpu" "$rss" "$tri" "$size"
   o_wall=$wall; o_size=$size; o_cpu=$cpu
-  # --- cad2sg (plain, then Draco)
-  for variant in plain draco; do
-    extra=(); [ $variant = draco ] && extra=(--draco)
+  # --- cad2sg (plain, KHR_mesh_quantization, Draco)
+  for variant in plain quantize draco; do
+    extra=(); [ $variant = draco ] && extra=(--draco); [ $variant = quantize ] && extra=(--quantize)
     best_of "$n-$variant" "$CAD2SG" "$f" -o "$OUT/$n-$variant.glb" \
         --deflection "$DEFL" --angular 20 --json "$OUT/$n-$variant.json" "${extra[@]}"
     read -r r m w tri st < <(python3 -c "import json;j=json.load(open('$OUT/$n-$variant.json'));i=j['import'];s=i.get('stage_seconds',{});print(round(i['read_seconds'],2),round(i['tessellate_seconds'],2),round(j['seconds']['write'],2),j['triangles'],','.join('%s=%.2f'%(k,v) for k,v in sorted(s.items())))")

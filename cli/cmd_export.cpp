@@ -71,8 +71,12 @@ std::function<int()> setup_main_job(CLI::App& app) {
         fmt::print(human, "  {} parts ({} instanced), {} unique meshes, {} materials, {} triangles\n",
                    st.parts, st.instanced_parts, st.meshes, st.materials, st.triangles);
         fmt::print(human, "  output {}{}; read {:.2f} s, tessellate {:.2f} s, write {:.2f} s, total {:.2f} s\n",
-                   human_bytes(w.bytes), a->gltf.draco ? " (Draco)" : "", rep.read_seconds,
+                   human_bytes(w.bytes),
+                   a->gltf.draco ? " (Draco)" : a->gltf.quantize ? " (quantized)" : "", rep.read_seconds,
                    rep.tessellate_seconds, w.seconds, total);
+        if (a->gltf.quantize)
+            fmt::print(human, "  quantization error: positions max {:.3g} m, normals max {:.2f} deg\n",
+                       w.quantize_max_error, w.quantize_max_normal_deg);
         if (!rep.warnings.empty()) fmt::print(human, "  {} warning(s)\n", rep.warnings.size());
 
         if (!a->json.empty()) {
@@ -91,6 +95,10 @@ std::function<int()> setup_main_job(CLI::App& app) {
                          {"accessors", w.accessors}};
             if (a->gltf.draco)
                 j["draco_error_m"] = {{"max", w.draco_max_error}, {"rms", w.draco_rms_error}};
+            j["quantize"] = a->gltf.quantize;
+            if (a->gltf.quantize)
+                j["quantize_error"] = {{"max_m", w.quantize_max_error},
+                                       {"max_normal_deg", w.quantize_max_normal_deg}};
             write_json(a->json, j);
         }
         return 0;

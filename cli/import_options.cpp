@@ -56,6 +56,11 @@ void add_draco_options(CLI::App& cmd, GltfWriteOptions& gltf, const std::string&
         ->check(CLI::Range(4, 30));
     cmd.add_option("--draco-speed", gltf.draco_speed, "Draco speed 0 (smallest) .. 10 (fastest)")
         ->check(CLI::Range(0, 10));
+    cmd.add_flag("--quantize", gltf.quantize,
+                 "KHR_mesh_quantization instead of Draco: 16-bit positions over each mesh's box, "
+                 "8-bit normals (half the vertex bytes; read by three.js, Babylon.js, Blender); "
+                 "prints the error it causes")
+        ->excludes("--draco");
 }
 
 void log_import_warnings(const ImportReport& r) {

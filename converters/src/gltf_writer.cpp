@@ -34,6 +34,7 @@
 #include <thread>
 #include <utility>
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
@@ -209,6 +210,9 @@ public:
             model_.extensionsUsed.push_back(kDracoExt);
             model_.extensionsRequired.push_back(kDracoExt);
             encode_all_draco();
+        } else if (opt_.quantize) {
+            model_.extensionsUsed.push_back("KHR_mesh_quantization");
+            model_.extensionsRequired.push_back("KHR_mesh_quantization");
         }
 
         const size_t n = scene_.node_count();
@@ -231,6 +235,7 @@ public:
             const int32_t mesh_id = scene_.mesh[i];
             if (mesh_id >= 0 && static_cast<size_t>(mesh_id) < scene_.meshes.size())
                 g.mesh = mesh_for(static_cast<size_t>(mesh_id), scene_.material_override[i]);
+            if (quantized() && !set_quantized_transform(g, i, dequant_of_node(i))) ++non_trs;
         }
         add_lod_nodes();
         if (non_trs)
@@ -247,6 +252,8 @@ public:
     }
 
     double draco_max_error() const { return draco_max_; }
+    double quantize_max_error() const { return quant_max_; }
+    double quantize_max_normal_deg() const { return quant_max_normal_deg_; }
     double draco_rms_error() const {
         return draco_samples_ ? std::sqrt(draco_sum_sq_ / static_cast<double>(draco_samples_)) : 0.0;
     }
@@ -309,6 +316,7 @@ private:
                 tinygltf::Node lod = model_.nodes[i];
                 lod.children.clear();
                 lod.mesh = gm;
+                if (quantized()) set_quantized_transform(lod, i, dequant_of_mesh(l));
                 lod.name = scene_.name[i] + "_lod" + std::to_string(k + 1);
                 model_.nodes.push_back(std::move(lod));
                 ids.emplace_back(static_cast<int>(model_.nodes.size() - 1));
@@ -331,6 +339,49 @@ private:
             default_material_ = static_cast<int>(model_.materials.size() - 1);
         }
         return default_material_;
+    }
+
+    /// Quantizes mesh `mesh_id`'s positions over its box (uniform scale, so normals stay
+    /// normals under the node transform) and its unit `normals`; records the dequantization
+    /// and the largest errors.
+    void quantize_vertices(size_t mesh_id, const std::vector<glm::vec3>& normals,
+                           std::vector<int16_t>& qpos, std::vector<int8_t>& qnrm) {
+        const Mesh& mesh = scene_.meshes[mesh_id];
+        glm::dvec3 mn(std::numeric_limits<double>::max()), mx(-std::numeric_limits<double>::max());
+        for (const glm::vec3& p : mesh.positions) {
+            mn = glm::min(mn, glm::dvec3(p));
+            mx = glm::max(mx, glm::dvec3(p));
+        }
+        const glm::dvec3 centre = 0.5 * (mn + mx);
+        double half = 0.5 * std::max({mx.x - mn.x, mx.y - mn.y, mx.z - mn.z});
+        if (!(half > 0.0) || !std::isfinite(half)) half = 1.0;
+        if (dequant_.size() < scene_.meshes.size()) dequant_.assign(scene_.meshes.size(), glm::dmat4(1.0));
+        dequant_[mesh_id] =
+            glm::scale(glm::translate(glm::dmat4(1.0), centre), glm::dvec3(half));
+        qpos.assign(mesh.positions.size() * 4, 0);
+        for (size_t v = 0; v < mesh.positions.size(); ++v) {
+            const glm::dvec3 u = (glm::dvec3(mesh.positions[v]) - centre) / half;
+            for (int c = 0; c < 3; ++c) {
+                const auto q = static_cast<int16_t>(std::clamp(std::lround(u[c] * 32767.0), -32767L, 32767L));
+                qpos[4 * v + size_t(c)] = q;
+                const double back = centre[c] + half * (q / 32767.0);
+                quant_max_ = std::max(quant_max_, std::abs(back - double(mesh.positions[v][c])));
+            }
+        }
+        qnrm.assign(normals.size() * 4, 0);
+        for (size_t v = 0; v < normals.size(); ++v) {
+            glm::dvec3 back(0.0);
+            for (int c = 0; c < 3; ++c) {
+                const auto q = static_cast<int8_t>(std::clamp(std::lround(normals[v][c] * 127.0), -127L, 127L));
+                qnrm[4 * v + size_t(c)] = q;
+                back[c] = q / 127.0;
+            }
+            const double len = glm::length(back);
+            if (len > 0.0) {
+                const double cosang = std::clamp(glm::dot(back / len, glm::dvec3(normals[v])), -1.0, 1.0);
+                quant_max_normal_deg_ = std::max(quant_max_normal_deg_, std::acos(cosang) * 180.0 / M_PI);
+            }
+        }
     }
 
     void build_primitives(size_t mesh_id, MeshEntry& e) {
@@ -426,8 +477,19 @@ private:
         auto vertex_view = [&](const void* data, size_t elem) {
             return buffer_.add_view(data, nv * elem, kArrayBuffer, static_cast<int>(elem));
         };
-        const int pos_view = vertex_view(mesh.positions.data(), sizeof(glm::vec3));
-        const int nrm_view = has_n ? vertex_view(normals.data(), sizeof(glm::vec3)) : -1;
+        // KHR_mesh_quantization: SHORT positions over the box (4 per vertex: 8-byte stride)
+        // and BYTE normals (4 per vertex), both normalized.
+        const bool quant = quantized();
+        std::vector<int16_t> qpos;
+        std::vector<int8_t> qnrm;
+        if (quant) quantize_vertices(mesh_id, normals, qpos, qnrm);
+        const size_t pos_elem = quant ? 4 * sizeof(int16_t) : sizeof(glm::vec3);
+        const size_t nrm_elem = quant ? 4 * sizeof(int8_t) : sizeof(glm::vec3);
+        const int pos_view = quant ? vertex_view(qpos.data(), pos_elem)
+                                   : vertex_view(mesh.positions.data(), pos_elem);
+        const int nrm_view = !has_n ? -1
+                             : quant ? vertex_view(qnrm.data(), nrm_elem)
+                                     : vertex_view(normals.data(), nrm_elem);
         const int tex_view = has_t ? vertex_view(mesh.texcoords.data(), sizeof(glm::vec2)) : -1;
         const int col_view = has_c ? vertex_view(colors.data(), sizeof(glm::vec4)) : -1;
         const int i16_view =
@@ -440,13 +502,33 @@ private:
             if (!fresh) return it->second;
             auto& attrs = it->second;
             const size_t n = size_t(hi) - lo + 1;
-            auto [mn, mx] = position_min_max(std::span(mesh.positions).subspan(lo, n));
-            attrs["POSITION"] = add_accessor(model_, pos_view, lo * sizeof(glm::vec3),
-                                             TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n,
-                                             std::move(mn), std::move(mx));
-            if (has_n)
-                attrs["NORMAL"] = add_accessor(model_, nrm_view, lo * sizeof(glm::vec3),
-                                               TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
+            if (quant) {
+                // min/max of a normalized accessor are its integer values.
+                std::vector<double> mn(3, 32767.0), mx(3, -32767.0);
+                for (size_t v = lo; v < lo + n; ++v)
+                    for (int c = 0; c < 3; ++c) {
+                        mn[size_t(c)] = std::min(mn[size_t(c)], double(qpos[4 * v + size_t(c)]));
+                        mx[size_t(c)] = std::max(mx[size_t(c)], double(qpos[4 * v + size_t(c)]));
+                    }
+                attrs["POSITION"] = add_accessor(model_, pos_view, lo * pos_elem,
+                                                 TINYGLTF_COMPONENT_TYPE_SHORT, TINYGLTF_TYPE_VEC3,
+                                                 n, std::move(mn), std::move(mx));
+                model_.accessors[size_t(attrs["POSITION"])].normalized = true;
+                if (has_n) {
+                    attrs["NORMAL"] = add_accessor(model_, nrm_view, lo * nrm_elem,
+                                                   TINYGLTF_COMPONENT_TYPE_BYTE, TINYGLTF_TYPE_VEC3, n);
+                    model_.accessors[size_t(attrs["NORMAL"])].normalized = true;
+                }
+            } else {
+                auto [mn, mx] = position_min_max(std::span(mesh.positions).subspan(lo, n));
+                attrs["POSITION"] = add_accessor(model_, pos_view, lo * pos_elem,
+                                                 TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
+                                                 n, std::move(mn), std::move(mx));
+                if (has_n)
+                    attrs["NORMAL"] = add_accessor(model_, nrm_view, lo * nrm_elem,
+                                                   TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                                   TINYGLTF_TYPE_VEC3, n);
+            }
             if (has_t)
                 attrs["TEXCOORD_0"] = add_accessor(model_, tex_view, lo * sizeof(glm::vec2),
                                                    TINYGLTF_COMPONENT_TYPE_FLOAT,
@@ -605,12 +687,37 @@ private:
         dm = {};  // the encoded bytes are in the buffer now
     }
 
+    [[nodiscard]] bool quantized() const { return opt_.quantize && !opt_.draco; }
+    /// Writes node i's transform onto `g` (node i itself or an MSFT_lod alternate of it)
+    /// composed with `dequant`, the dequantization of the mesh `g` draws, and undoing the
+    /// dequantization that node i's parent carries. Returns false if written as a matrix.
+    bool set_quantized_transform(tinygltf::Node& g, size_t i, const glm::dmat4& dequant) {
+        const glm::dmat4 parent_undo =
+            scene_.parent[i] >= 0 ? glm::inverse(dequant_of_node(size_t(scene_.parent[i])))
+                                  : glm::dmat4(1.0);
+        const glm::dmat4 m = i == 0 ? to_gltf_up(scene_) * scene_.local[0] : scene_.local[i];
+        g.translation.clear();
+        g.rotation.clear();
+        g.scale.clear();
+        g.matrix.clear();
+        return set_transform(g, parent_undo * m * dequant);
+    }
+    /// The dequantization (translate to the box centre, uniform scale by the half extent)
+    /// of node i's mesh; identity for nodes without a quantized mesh.
+    [[nodiscard]] glm::dmat4 dequant_of_node(size_t i) const { return dequant_of_mesh(scene_.mesh[i]); }
+    [[nodiscard]] glm::dmat4 dequant_of_mesh(int32_t m) const {
+        if (m < 0 || static_cast<size_t>(m) >= dequant_.size()) return glm::dmat4(1.0);
+        return dequant_[static_cast<size_t>(m)];
+    }
+
     const Scene& scene_;
     const GltfWriteOptions& opt_;
     tinygltf::Model& model_;
     BufferWriter buffer_;
     std::vector<MeshEntry> cache_;
     std::vector<DracoMesh> draco_;  ///< per Scene mesh, filled by encode_all_draco
+    std::vector<glm::dmat4> dequant_;  ///< per Scene mesh with `quantize`; identity if none
+    double quant_max_ = 0.0, quant_max_normal_deg_ = 0.0;
     std::map<std::pair<size_t, int32_t>, int> variants_;
     int default_material_ = -1;
     size_t repaired_normals_ = 0;
@@ -656,6 +763,8 @@ GltfWriteReport write_gltf(const Scene& scene, const std::filesystem::path& out,
     r.gltf_nodes = model.nodes.size();
     r.accessors = model.accessors.size();
     r.draco_max_error = builder.draco_max_error();
+    r.quantize_max_error = builder.quantize_max_error();
+    r.quantize_max_normal_deg = builder.quantize_max_normal_deg();
     r.draco_rms_error = builder.draco_rms_error();
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     spdlog::debug("glTF: wrote {} ({} bytes, {} meshes, {} nodes, {} accessors) in {:.3f} s",

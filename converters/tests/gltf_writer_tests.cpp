@@ -245,15 +245,38 @@ TEST(GltfWriter, DracoWritesExtensionAndMeasuresError) {
 
 // ---- read back with the glTF importer --------------------------------------------------
 
-class GltfRoundTrip : public ::testing::TestWithParam<std::tuple<const char*, bool>> {};
+/// (extension, mode): 0 plain, 1 Draco, 2 KHR_mesh_quantization.
+class GltfRoundTrip : public ::testing::TestWithParam<std::tuple<const char*, int>> {};
+const char* mode_suffix(int mode) { return mode == 1 ? "_draco" : mode == 2 ? "_quant" : ""; }
 
 TEST_P(GltfRoundTrip, AssemblyKeepsNodesSharingBoundsAndMaterials) {
-    const auto [ext, draco] = GetParam();
+    const auto [ext, mode] = GetParam();
+    const bool draco = mode == 1;
     const auto a = test::make_assembly_scene();
     GltfWriteOptions opt;
     opt.draco = draco;
-    const fs::path out = temp_dir() / (std::string("rt_assembly") + (draco ? "_draco" : "") + ext);
-    write_gltf(a.scene, out, opt);
+    opt.quantize = mode == 2;
+    const fs::path out = temp_dir() / (std::string("rt_assembly") + mode_suffix(mode) + ext);
+    const GltfWriteReport w = write_gltf(a.scene, out, opt);
+    if (mode == 2) {
+        // Sharing survives quantization (the dequantization lives in each node).
+        EXPECT_EQ(w.gltf_meshes, 6u);
+        EXPECT_GT(w.quantize_max_error, 0.0);
+        EXPECT_LT(w.quantize_max_error, 1e-4 * a.scene.world_bounds[0].diagonal());
+        EXPECT_LT(w.quantize_max_normal_deg, 1.0);
+        const nlohmann::json j = gltf_json(out);
+        EXPECT_EQ(j["extensionsRequired"][0], "KHR_mesh_quantization");
+        for (const auto& m : j["meshes"])
+            for (const auto& p : m["primitives"]) {
+                const auto& pos = j["accessors"][p["attributes"]["POSITION"].get<int>()];
+                EXPECT_EQ(pos["componentType"].get<int>(), 5122);  // SHORT
+                EXPECT_TRUE(pos["normalized"].get<bool>());
+                if (p["attributes"].contains("NORMAL"))
+                    EXPECT_EQ(j["accessors"][p["attributes"]["NORMAL"].get<int>()]["componentType"]
+                                  .get<int>(),
+                              5120);  // BYTE
+            }
+    }
     const Scene b = read_back(out);
     EXPECT_EQ(join(b.validate()), "");
     EXPECT_EQ(b.node_count(), a.scene.node_count());
@@ -264,8 +287,19 @@ TEST_P(GltfRoundTrip, AssemblyKeepsNodesSharingBoundsAndMaterials) {
     EXPECT_EQ(sb.triangles, sa.triangles);
     EXPECT_EQ(b.name, a.scene.name);
     EXPECT_EQ(b.source_path, a.scene.source_path);
-    const double tol = draco ? 0.2 / 16383.0 : 1e-6 * a.scene.world_bounds[0].diagonal();
+    const double tol = draco         ? 0.2 / 16383.0
+                       : mode == 2   ? 1e-4 * a.scene.world_bounds[0].diagonal()
+                                     : 1e-6 * a.scene.world_bounds[0].diagonal();
     expect_same_bounds(a.scene, b, tol);
+    // Every part's world box, not only the root's (a missing or doubled dequantization
+    // would move or scale the parts).
+    for (size_t i = 0; i < a.scene.node_count(); ++i) {
+        if (a.scene.kind[i] != NodeKind::Geometry || a.scene.world_bounds[i].empty()) continue;
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(b.world_bounds[i].min[c], a.scene.world_bounds[i].min[c], tol) << i;
+            EXPECT_NEAR(b.world_bounds[i].max[c], a.scene.world_bounds[i].max[c], tol) << i;
+        }
+    }
     // Mirrored instance keeps its negative determinant.
     EXPECT_LT(glm::determinant(b.world[a.mirrored_node]), 0.0);
     EXPECT_EQ(b.mesh[a.mirrored_node] >= 0, true);
@@ -284,11 +318,13 @@ TEST_P(GltfRoundTrip, AssemblyKeepsNodesSharingBoundsAndMaterials) {
 }
 
 TEST_P(GltfRoundTrip, FarFeatureStaysOneMillimetre) {
-    const auto [ext, draco] = GetParam();
+    const auto [ext, mode] = GetParam();
+    const bool draco = mode == 1;
     const Scene s = test::make_far_scene();
     GltfWriteOptions opt;
     opt.draco = draco;
-    const fs::path out = temp_dir() / (std::string("rt_far") + (draco ? "_draco" : "") + ext);
+    opt.quantize = mode == 2;
+    const fs::path out = temp_dir() / (std::string("rt_far") + mode_suffix(mode) + ext);
     write_gltf(s, out, opt);
     const Scene b = read_back(out);
     EXPECT_EQ(join(b.validate()), "");
@@ -298,7 +334,7 @@ TEST_P(GltfRoundTrip, FarFeatureStaysOneMillimetre) {
     ASSERT_GT(valve, 0u);
     const Aabb& w = b.world_bounds[valve];
     // The valve is 3 mm x 1 mm x 1 mm at x = 1e6 m: float vertices would give 6 cm steps there.
-    const double tol = draco ? 0.003 / 16383.0 : 1e-9;
+    const double tol = draco ? 0.003 / 16383.0 : mode == 2 ? 0.003 / 32767.0 : 1e-9;
     EXPECT_NEAR(w.size().x, 0.003, tol);
     EXPECT_NEAR(w.size().y, 0.001, tol);
     EXPECT_NEAR(w.center().x, 1.0e6 + 0.001, 1e-6);
@@ -306,8 +342,9 @@ TEST_P(GltfRoundTrip, FarFeatureStaysOneMillimetre) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Formats, GltfRoundTrip,
-                         ::testing::Values(std::make_tuple(".glb", false), std::make_tuple(".gltf", false),
-                                           std::make_tuple(".glb", true), std::make_tuple(".gltf", true)));
+                         ::testing::Values(std::make_tuple(".glb", 0), std::make_tuple(".gltf", 0),
+                                           std::make_tuple(".glb", 1), std::make_tuple(".gltf", 1),
+                                           std::make_tuple(".glb", 2), std::make_tuple(".gltf", 2)));
 
 // ---- sample files for the Khronos validator (tests/e2e/gltf.cmake) -------------------
 
@@ -319,11 +356,15 @@ TEST(GltfSamples, WriteForValidator) {
     const Scene far = test::make_far_scene();
     GltfWriteOptions draco;
     draco.draco = true;
+    GltfWriteOptions quant;
+    quant.quantize = true;
     for (const char* ext : {".glb", ".gltf"}) {
         write_gltf(a.scene, fs::path(dir) / (std::string("assembly") + ext));
         write_gltf(a.scene, fs::path(dir) / (std::string("assembly_draco") + ext), draco);
         write_gltf(far, fs::path(dir) / (std::string("far") + ext));
         write_gltf(far, fs::path(dir) / (std::string("far_draco") + ext), draco);
+        write_gltf(a.scene, fs::path(dir) / (std::string("assembly_quant") + ext), quant);
+        write_gltf(far, fs::path(dir) / (std::string("far_quant") + ext), quant);
     }
 }
 

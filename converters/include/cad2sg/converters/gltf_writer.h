@@ -14,6 +14,11 @@ struct GltfWriteOptions {
     int quant_normal = 10;
     int quant_texcoord = 12;
     int quant_color = 8;
+    /// KHR_mesh_quantization (without Draco): positions as normalized 16-bit integers over
+    /// each mesh's box (the dequantizing scale and offset go into the node transforms),
+    /// normals as normalized 8-bit integers. Half the vertex bytes; three.js, Babylon.js and
+    /// Blender read it. Ignored with `draco`.
+    bool quantize = false;
     std::string generator = "cad2sg";
 };
 
@@ -26,6 +31,10 @@ struct GltfWriteReport {
     /// With Draco: distance of decoded vertex positions from the originals, in metres.
     double draco_max_error = 0.0;
     double draco_rms_error = 0.0;
+    /// With `quantize`: the largest distance of a dequantized position from the original and
+    /// the largest angle of a dequantized normal from the original (degrees).
+    double quantize_max_error = 0.0;
+    double quantize_max_normal_deg = 0.0;
 };
 
 /// Writes `scene` to `out` (.glb or .gltf by extension) atomically: a temporary file is
