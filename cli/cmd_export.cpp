@@ -74,6 +74,9 @@ std::function<int()> setup_main_job(CLI::App& app) {
                    human_bytes(w.bytes),
                    a->gltf.draco ? " (Draco)" : a->gltf.quantize ? " (quantized)" : "", rep.read_seconds,
                    rep.tessellate_seconds, w.seconds, total);
+        if (rep.deviation_samples > 0)
+            fmt::print(human, "  tessellation deviation from the B-rep: max {:.3g} m, rms {:.3g} m ({} points)\n",
+                       rep.deviation_max, rep.deviation_rms, rep.deviation_samples);
         if (a->gltf.quantize)
             fmt::print(human, "  quantization error: positions max {:.3g} m, normals max {:.2f} deg\n",
                        w.quantize_max_error, w.quantize_max_normal_deg);

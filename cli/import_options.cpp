@@ -34,6 +34,9 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
                    "fully are redone with watson) or watson (OpenCASCADE's default)")
         ->default_val("delabella")
         ->check(CLI::IsMember({"delabella", "watson"}));
+    cmd.add_flag("--measure-deviation", opt.measure_deviation,
+                 "STEP/IGES: measure the distance of the triangles from the B-rep surfaces "
+                 "(centroid and edge midpoints of every triangle) and report max and RMS");
 }
 
 void finish_import_options(ImportOptions& opt, const CLI::App& cmd) {
@@ -80,6 +83,10 @@ nlohmann::json import_report_json(const ImportReport& r) {
     j["read_seconds"] = r.read_seconds;
     j["tessellate_seconds"] = r.tessellate_seconds;
     if (!r.stage_seconds.empty()) j["stage_seconds"] = r.stage_seconds;
+    if (r.deviation_samples > 0)
+        j["deviation"] = {{"max_m", r.deviation_max},
+                          {"rms_m", r.deviation_rms},
+                          {"samples", r.deviation_samples}};
     if (!r.brep_bounds.empty())
         j["brep_bounds"] = {{"min", {r.brep_bounds.min.x, r.brep_bounds.min.y, r.brep_bounds.min.z}},
                             {"max", {r.brep_bounds.max.x, r.brep_bounds.max.y, r.brep_bounds.max.z}}};

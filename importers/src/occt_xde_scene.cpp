@@ -37,6 +37,8 @@
 #include <BRepBndLib.hxx>
 #include <BRepBuilderAPI_Copy.hxx>
 #include <BRepMesh_IncrementalMesh.hxx>
+#include <BRepTools.hxx>
+#include <BRep_Builder.hxx>
 #include <BRep_Tool.hxx>
 #include <Bnd_Box.hxx>
 #include <Interface_Check.hxx>
@@ -44,7 +46,9 @@
 #include <Message_Messenger.hxx>
 #include <Message_ProgressIndicator.hxx>
 #include <Message_ProgressScope.hxx>
+#include <Geom_Surface.hxx>
 #include <Poly_Triangulation.hxx>
+#include <ShapeAnalysis_Surface.hxx>
 #include <Quantity_ColorRGBA.hxx>
 #include <Standard_Failure.hxx>
 #include <StdPrs_ToolTriangulatedShape.hxx>
@@ -88,6 +92,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -210,6 +215,10 @@ struct UniqueShape {
     bool failed = false;
     bool timed_out = false;
     bool remeshed_watson = false;  ///< Delabella left faces bare; meshed again with Watson
+    // With ImportOptions::measure_deviation (document units):
+    double deviation_max = 0.0;
+    double deviation_sum_sq = 0.0;
+    int64_t deviation_samples = 0;
     std::string failure;
 };
 
@@ -242,6 +251,67 @@ double tessellation_timeout_seconds() {
     return t;
 }
 
+/// The distance of the triangulation of `face` from its surface, sampled at the centroid and
+/// the edge midpoints of every triangle. The surface is first evaluated at the mean of the
+/// corners' UV parameters (what BRepMesh's deflection control checks); where that point may
+/// be too far (a parametrisation that bends, a pole, a seam), the nearest surface point is
+/// searched from there (ShapeAnalysis_Surface) and the smaller distance kept. Returns the largest distance (document units), stopping early
+/// once it exceeds `stop_above`; adds the squares and the sample count if asked.
+double face_deviation(const TopoDS_Face& face, const Handle(Poly_Triangulation)& tri,
+                      const TopLoc_Location& tri_loc, double deflection, double stop_above,
+                      double known_max = 0.0, double* sum_sq = nullptr,
+                      int64_t* samples = nullptr) {
+    if (tri.IsNull() || !tri->HasUVNodes()) return 0.0;
+    TopLoc_Location surf_loc;
+    const Handle(Geom_Surface)& surf = BRep_Tool::Surface(face, surf_loc);
+    if (surf.IsNull()) return 0.0;
+    // Chord points go into the surface's frame (one transform per sample, not two).
+    const gp_Trsf tri_to_surf = surf_loc.Transformation().Inverted() * tri_loc.Transformation();
+    const bool same_frame = tri_to_surf.Form() == gp_Identity;
+    Handle(ShapeAnalysis_Surface) nearest;  // built on the first sample that needs it
+    // The refinement can only lower a distance. Checking against a limit, refine only what
+    // would fail it; measuring, what might raise the maximum (above half of the largest
+    // distance so far, `known_max` from the faces before): the maximum is then the nearest-
+    // point distance, the RMS an upper bound of it.
+    double worst = 0.0;
+    auto refine_above = [&] {
+        return std::isfinite(stop_above) ? stop_above : 0.5 * std::max(worst, known_max);
+    };
+    auto sample = [&](const gp_XYZ& chord, const gp_XY& uv) {
+        gp_Pnt p(chord);
+        if (!same_frame) p.Transform(tri_to_surf);
+        double d = p.Distance(surf->Value(uv.X(), uv.Y()));
+        if (d > refine_above()) {
+            if (nearest.IsNull()) nearest = new ShapeAnalysis_Surface(surf);
+            nearest->NextValueOfUV(gp_Pnt2d(uv), p, 1e-9 * (1.0 + deflection));
+            d = std::min(d, nearest->Gap());
+        }
+        if (!std::isfinite(d)) return;
+        worst = std::max(worst, d);
+        if (sum_sq) *sum_sq += d * d;
+        if (samples) ++*samples;
+    };
+    const int n = tri->NbNodes();
+    for (int t = 1; t <= tri->NbTriangles() && worst <= stop_above; ++t) {
+        int a, b, c;
+        tri->Triangle(t).Get(a, b, c);
+        if (a < 1 || b < 1 || c < 1 || a > n || b > n || c > n) continue;
+        const gp_XYZ pa = tri->Node(a).XYZ(), pb = tri->Node(b).XYZ(), pc = tri->Node(c).XYZ();
+        const gp_XY ua = tri->UVNode(a).XY(), ub = tri->UVNode(b).XY(), uc = tri->UVNode(c).XY();
+        sample((pa + pb + pc) / 3.0, (ua + ub + uc) / 3.0);
+        // An inner edge is measured from both its triangles: the maximum is the same, the
+        // RMS weighs inner edges twice.
+        sample((pa + pb) * 0.5, (ua + ub) * 0.5);
+        sample((pb + pc) * 0.5, (ub + uc) * 0.5);
+        sample((pc + pa) * 0.5, (uc + ua) * 0.5);
+    }
+    return worst;
+}
+
+/// How far past the requested deflection a Delabella mesh may stray before the part is
+/// meshed again with Watson (Watson itself overshoots by up to 1.12x on as1_motor's torus).
+constexpr double kDelabellaDeviationLimit = 1.5;
+
 void tessellate(UniqueShape& u, const XdeUnits& units, const ImportOptions& opt, double def_rel,
                 bool in_parallel) {
     try {
@@ -273,16 +343,27 @@ void tessellate(UniqueShape& u, const XdeUnits& units, const ImportOptions& opt,
             BRepMesh_IncrementalMesh mesher(u.shape, params, deadline->Start());
         }
         if (params.MeshAlgo == IMeshTools_MeshAlgoType_Delabella && !deadline->expired()) {
-            // Delabella gives up on some faces that Watson meshes: mesh those again (faces
-            // already meshed at this deflection are kept by BRepMesh).
-            bool bare = false;
-            for (TopExp_Explorer ex(u.shape, TopAbs_FACE); ex.More() && !bare; ex.Next()) {
+            // Delabella gives up on some faces that Watson meshes, and on some it strays from
+            // the surface by several times the deflection (a long cone of as1_motor: 4.4x).
+            // Such faces are meshed again with Watson (BRepMesh keeps the part's other faces,
+            // meshed at this deflection, and their edge discretisation).
+            bool redo = false;
+            BRep_Builder builder;
+            for (TopExp_Explorer ex(u.shape, TopAbs_FACE); ex.More(); ex.Next()) {
+                const TopoDS_Face& face = TopoDS::Face(ex.Current());
                 TopLoc_Location loc;
-                const Handle(Poly_Triangulation)& tri =
-                    BRep_Tool::Triangulation(TopoDS::Face(ex.Current()), loc);
-                bare = tri.IsNull() || tri->NbTriangles() == 0;
+                const Handle(Poly_Triangulation)& tri = BRep_Tool::Triangulation(face, loc);
+                if (tri.IsNull() || tri->NbTriangles() == 0) {
+                    redo = true;
+                    continue;
+                }
+                const double limit = kDelabellaDeviationLimit * deflection;
+                if (face_deviation(face, tri, loc, deflection, limit) > limit) {
+                    builder.UpdateFace(face, Handle(Poly_Triangulation)());  // mesh it again
+                    redo = true;
+                }
             }
-            if (bare) {
+            if (redo) {
                 params.MeshAlgo = IMeshTools_MeshAlgoType_Watson;
                 BRepMesh_IncrementalMesh mesher(u.shape, params, deadline->Start());
                 u.remeshed_watson = true;
@@ -300,6 +381,11 @@ void tessellate(UniqueShape& u, const XdeUnits& units, const ImportOptions& opt,
                 continue;
             }
             if (!tri->HasNormals()) StdPrs_ToolTriangulatedShape::ComputeNormals(face, tri);
+            if (opt.measure_deviation)
+                u.deviation_max = std::max(
+                    u.deviation_max,
+                    face_deviation(face, tri, loc, deflection, std::numeric_limits<double>::infinity(),
+                                   u.deviation_max, &u.deviation_sum_sq, &u.deviation_samples));
             const gp_Trsf trsf = loc.Transformation();
             const bool identity = trsf.Form() == gp_Identity;
             const bool mirrored = trsf.VectorialPart().Determinant() < 0.0;
@@ -499,6 +585,9 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
                 u.untriangulated_faces = r.work->u.untriangulated_faces;
                 u.failed = r.work->u.failed;
                 u.remeshed_watson = r.work->u.remeshed_watson;
+                u.deviation_max = r.work->u.deviation_max;
+                u.deviation_sum_sq = r.work->u.deviation_sum_sq;
+                u.deviation_samples = r.work->u.deviation_samples;
                 u.timed_out = u.timed_out || r.work->u.timed_out;
                 u.failure = std::move(r.work->u.failure);
                 lk.lock();
@@ -982,10 +1071,14 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     std::vector<MeshRef> first(uniques.size());
     std::vector<int32_t> first_material(uniques.size(), -1);
     int64_t faces_total = 0, faces_untriangulated = 0;
+    double deviation_sum_sq = 0.0;
     for (const auto& u : uniques) {
         faces_total += static_cast<int64_t>(u.face_count);
         faces_untriangulated += static_cast<int64_t>(u.untriangulated_faces);
         if (u.remeshed_watson) ++report.counts["watson_remeshes"];
+        report.deviation_max = std::max(report.deviation_max, u.deviation_max * to_m);
+        deviation_sum_sq += u.deviation_sum_sq * to_m * to_m;
+        report.deviation_samples += u.deviation_samples;
         if (u.failed) report.warn(fmt::format("tessellation failed for a part: {}", u.failure));
         if (u.timed_out) {
             ++report.counts["tessellation_timeouts"];
@@ -1051,6 +1144,8 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         if (override_material >= 0) builder.set_material_override(id, override_material);
         built[i] = static_cast<int32_t>(id);
     }
+    if (report.deviation_samples > 0)
+        report.deviation_rms = std::sqrt(deviation_sum_sq / double(report.deviation_samples));
     if (faces_untriangulated > 0) notes["untriangulated_faces"] = faces_untriangulated;
     report.counts["faces"] = faces_total;
     report.counts["triangulated_faces"] = faces_total - faces_untriangulated;

@@ -212,6 +212,118 @@ def check_mesher(cad2sg, path, out, min_remeshes):
     print("ok no face lost by the default mesher")
 
 
+def check_deviation(cad2sg, path, out, deflection):
+    """At an absolute deflection (model units) the default mesher (Delabella, faces that stray
+    more than 1.5x the deflection from the B-rep meshed again with Watson) is never farther
+    from the surfaces than the larger of 1.5x the deflection and what the stock Watson mesher
+    gives (BRepMesh does not guarantee the deflection: Watson strays 5.8x on trj4_pm2), and no
+    less accurate on average (RMS within 20 %). Measured by `--measure-deviation`."""
+    dev = {}
+    for algo in ("delabella", "watson"):
+        report = f"{out}-{algo}.json"
+        p, secs = run([cad2sg, path, "-o", f"{out}-{algo}.glb", "--json", report,
+                       "--deflection", str(deflection), "--measure-deviation", "--mesh-algo", algo])
+        if p.returncode != 0:
+            fail(f"--mesh-algo {algo} exited {p.returncode}: {p.stderr.strip()[-300:]}")
+        i = json.load(open(report))["import"]
+        if "deviation" not in i or i["deviation"]["samples"] <= 0:
+            fail(f"{algo}: no deviation measured")
+        d = dict(i["deviation"])
+        d["deflection_m"] = deflection * i["unit_to_metre"]
+        dev[algo] = d
+        print(f"{algo}: max {d['max_m']:.4g} m ({d['max_m'] / d['deflection_m']:.2f}x the deflection), "
+              f"rms {d['rms_m']:.4g} m over {d['samples']} points, {secs:.1f} s")
+    d, w = dev["delabella"], dev["watson"]
+    if not 0.0 < d["max_m"] < 100.0 * d["deflection_m"]:
+        fail(f"implausible deviation {d['max_m']} m at a deflection of {d['deflection_m']} m")
+    limit = 1.01 * max(1.5 * d["deflection_m"], w["max_m"])
+    if d["max_m"] > limit:
+        fail(f"default mesher strays {d['max_m']:.4g} m, more than {limit:.4g} m")
+    if d["rms_m"] > 1.2 * w["rms_m"]:
+        fail(f"default mesher RMS {d['rms_m']:.4g} m vs Watson {w['rms_m']:.4g} m")
+    print("ok the default mesher is as close to the B-rep as Watson")
+
+
+def read_glb_triangles(path):
+    """The triangles of every primitive of a plain (not Draco, float POSITION) .glb, each as
+    three (x, y, z) tuples in its mesh's frame, per glTF mesh index."""
+    import struct
+    data = open(path, "rb").read()
+    jlen = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + jlen])
+    bin_start = 20 + jlen + 8
+    def accessor(i):
+        a = doc["accessors"][i]
+        v = doc["bufferViews"][a["bufferView"]]
+        base = bin_start + v.get("byteOffset", 0) + a.get("byteOffset", 0)
+        fmt, size = {5126: ("f", 4), 5125: ("I", 4), 5123: ("H", 2)}[a["componentType"]]
+        n = {"SCALAR": 1, "VEC3": 3}[a["type"]]
+        stride = v.get("byteStride", size * n)
+        return [struct.unpack_from("<" + fmt * n, data, base + k * stride) for k in range(a["count"])]
+    meshes = []
+    for m in doc["meshes"]:
+        tris = []
+        for p in m["primitives"]:
+            pos = accessor(p["attributes"]["POSITION"])
+            idx = [i[0] for i in accessor(p["indices"])]
+            for t in range(0, len(idx) - 2, 3):
+                tris.append((pos[idx[t]], pos[idx[t + 1]], pos[idx[t + 2]]))
+        meshes.append(tris)
+    return meshes
+
+
+def check_sphere_deviation(cad2sg, path, out, radius_m, deflection):
+    """`--measure-deviation` against geometry: on a sphere of known radius the distance of a
+    chord point m from the surface is R - |m - c|. The reported maximum must equal the
+    maximum of that over the centroids and edge midpoints of the glb's triangles."""
+    report = out + ".json"
+    p, _ = run([cad2sg, path, "-o", out, "--json", report, "--deflection", str(deflection),
+                "--measure-deviation", "--mesh-algo", "watson"])
+    if p.returncode != 0:
+        fail(f"main job exited {p.returncode}: {p.stderr.strip()[-300:]}")
+    reported = json.load(open(report))["import"]["deviation"]["max_m"]
+    (tris,) = read_glb_triangles(out)
+    pts = sorted(set(v for t in tris for v in t))
+    # The centre: least squares on |v - c| = R (Gauss-Newton from the box centre).
+    c = [0.5 * (min(q[k] for q in pts) + max(q[k] for q in pts)) for k in range(3)]
+    for _ in range(20):
+        jtj = [[0.0] * 3 for _ in range(3)]
+        jtr = [0.0] * 3
+        for q in pts:
+            d = [q[k] - c[k] for k in range(3)]
+            n = sum(x * x for x in d) ** 0.5
+            g = [-x / n for x in d]  # d|v - c| / dc
+            r = n - radius_m
+            for i in range(3):
+                jtr[i] += g[i] * r
+                for j in range(3):
+                    jtj[i][j] += g[i] * g[j]
+        # solve jtj * dx = -jtr (3x3, Cramer)
+        def det(m):
+            return (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                    - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                    + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+        D = det(jtj)
+        dx = []
+        for i in range(3):
+            m = [row[:] for row in jtj]
+            for k in range(3):
+                m[k][i] = -jtr[k]
+            dx.append(det(m) / D)
+        c = [c[k] + dx[k] for k in range(3)]
+    def dev(q):
+        return radius_m - sum((q[k] - c[k]) ** 2 for k in range(3)) ** 0.5
+    worst = 0.0
+    for a, b, d in tris:
+        mid = lambda u, v: [(u[k] + v[k]) / 2 for k in range(3)]
+        cen = [(a[k] + b[k] + d[k]) / 3 for k in range(3)]
+        worst = max(worst, dev(cen), dev(mid(a, b)), dev(mid(b, d)), dev(mid(d, a)))
+    print(f"reported max {reported:.6g} m, from the glb's triangles {worst:.6g} m")
+    if abs(reported - worst) > 0.02 * worst + 1e-9:
+        fail(f"reported deviation {reported} m, the triangles give {worst} m")
+    print("ok measured deviation matches the sphere")
+
+
 def check_bad(cad2sg, path, out, text):
     if os.path.exists(out):
         os.remove(out)
@@ -246,6 +358,10 @@ def main():
         check_info(cad2sg, path, int(sys.argv[4]), int(sys.argv[5]), parse_opts(sys.argv[6:]))
     elif mode == "convert":
         check_convert(cad2sg, path, sys.argv[4], int(sys.argv[5]), int(sys.argv[6]), sys.argv[7:])
+    elif mode == "sphere-deviation":
+        check_sphere_deviation(cad2sg, path, sys.argv[4], float(sys.argv[5]), float(sys.argv[6]))
+    elif mode == "deviation":
+        check_deviation(cad2sg, path, sys.argv[4], float(sys.argv[5]))
     elif mode == "mesher":
         check_mesher(cad2sg, path, sys.argv[4], int(sys.argv[5]))
     elif mode == "bad":

@@ -45,6 +45,10 @@ struct ImportOptions {
     std::string mesh_algo = "delabella";
     /// STEP/IGES: compute the exact B-rep bounds (ImportReport::brep_bounds); costs time.
     bool compute_brep_bounds = false;
+    /// STEP/IGES: measure how far the triangles lie from the B-rep surfaces
+    /// (ImportReport::deviation_max / deviation_rms); costs a few surface evaluations per
+    /// triangle.
+    bool measure_deviation = false;
     ProgressFn progress;
 };
 
@@ -63,6 +67,14 @@ struct ImportReport {
     /// STEP/IGES with ImportOptions::compute_brep_bounds: the exact B-rep bounds of the visible
     /// parts' faces in metres, world frame; empty otherwise.
     Aabb brep_bounds;
+    /// STEP/IGES with ImportOptions::measure_deviation: distance of the tessellation from the
+    /// B-rep, in metres, over the centroid and the edge midpoints of every triangle: the
+    /// maximum of the distances to the nearest surface points, and an upper bound of their
+    /// RMS (most points are measured at the surface point of the same UV parameters, as
+    /// BRepMesh's deflection control does). `deviation_samples` points; 0 if not measured.
+    double deviation_max = 0.0;
+    double deviation_rms = 0.0;
+    int64_t deviation_samples = 0;
 
     void warn(std::string line) { warnings.push_back(std::move(line)); }
 };
