@@ -30,8 +30,9 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
         ->default_val(-1)
         ->check(CLI::Range(-1, 2));
     cmd.add_option("--mesh-algo", opt.mesh_algo,
-                   "STEP/IGES 2D mesher of BRepMesh: delabella (faster; parts it cannot mesh "
-                   "fully are redone with watson) or watson (OpenCASCADE's default)")
+                   "STEP/IGES 2D mesher of BRepMesh: delabella (faster; faces it leaves bare or "
+                   "that stray over 1.5x the deflection are redone with watson) or watson "
+                   "(OpenCASCADE's default)")
         ->default_val("delabella")
         ->check(CLI::IsMember({"delabella", "watson"}));
     cmd.add_flag("--measure-deviation", opt.measure_deviation,

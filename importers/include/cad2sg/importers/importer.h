@@ -39,9 +39,9 @@ struct ImportOptions {
     /// fail to triangulate; IGES: full), 0 off, 1 full, 2 light.
     int shape_healing = -1;
     /// STEP/IGES: the 2D Delaunay algorithm of BRepMesh. "delabella" (default) is
-    /// OpenCASCADE 7.6's faster one (half the meshing time on as1_motor.step, same deflection
-    /// control); a part with faces it leaves untriangulated is meshed again with "watson",
-    /// the stock default.
+    /// OpenCASCADE 7.6's faster one (half the meshing time on as1_motor.step); the faces it
+    /// leaves untriangulated or whose triangles stray more than 1.5x the deflection from the
+    /// surface are meshed again with "watson", the stock default.
     std::string mesh_algo = "delabella";
     /// STEP/IGES: compute the exact B-rep bounds (ImportReport::brep_bounds); costs time.
     bool compute_brep_bounds = false;
