@@ -104,34 +104,32 @@ foreach(entry ${_si_convert})
   endforeach()
 endforeach()
 
-# The default mesher (Delabella) against the stock one (Watson) at the default deflection:
-# no face lost. On trj6_b1 and bug32314 Delabella leaves a part's faces bare, on the others
-# some faces stray from the surface: those are meshed again with Watson (`watson_remeshes`).
-foreach(entry "step/trj6_b1-ec-214.stp|1" "step/bug32314_corrupted.stp|1" "step/as1_motor.step|0"
-              "step/trj4_pm2-ec-214.stp|0" "iges/bearing.iges|0")
-  string(REPLACE "|" ";" _p "${entry}")
-  list(GET _p 0 _file)
-  list(GET _p 1 _min)
-  get_filename_component(_name ${_file} NAME_WE)
-  add_test(NAME step_iges_mesher_${_name}
-           COMMAND ${PYTHON3} ${_si_py} mesher $<TARGET_FILE:cad2sg> ${_si_c}/${_file}
-                   ${_si_out}/mesher-${_name} ${_min})
-  set_tests_properties(step_iges_mesher_${_name} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120)
-endforeach()
+# One test per "file|argument" entry: step_iges_check.py MODE cad2sg FILE OUT-PREFIX ARGUMENT.
+function(cad2sg_step_iges_mode_tests mode)
+  foreach(entry ${ARGN})
+    string(REPLACE "|" ";" _p "${entry}")
+    list(GET _p 0 _file)
+    list(GET _p 1 _arg)
+    get_filename_component(_name ${_file} NAME_WE)
+    add_test(NAME step_iges_${mode}_${_name}
+             COMMAND ${PYTHON3} ${_si_py} ${mode} $<TARGET_FILE:cad2sg> ${_si_c}/${_file}
+                     ${_si_out}/${mode}-${_name} ${_arg})
+    set_tests_properties(step_iges_${mode}_${_name} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120)
+  endforeach()
+endfunction()
 
-# Accuracy: --measure-deviation at an absolute deflection (model units), default mesher
-# against Watson (tests/scripts/step_iges_check.py check_deviation).
-foreach(entry "step/as1-oc-214-mat.stp|0.05" "step/as1_motor.step|2" "step/trj4_pm2-ec-214.stp|0.05"
-              "step/bug31670_russian.stp|0.05" "step/ec_turbine-A.stp|0.05" "iges/bearing.iges|0.05")
-  string(REPLACE "|" ";" _p "${entry}")
-  list(GET _p 0 _file)
-  list(GET _p 1 _defl)
-  get_filename_component(_name ${_file} NAME_WE)
-  add_test(NAME step_iges_deviation_${_name}
-           COMMAND ${PYTHON3} ${_si_py} deviation $<TARGET_FILE:cad2sg> ${_si_c}/${_file}
-                   ${_si_out}/deviation-${_name} ${_defl})
-  set_tests_properties(step_iges_deviation_${_name} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120)
-endforeach()
+# The default mesher (Delabella) against the stock one (Watson) at the default deflection:
+# no face lost (argument: the least number of Watson remeshes). On trj6_b1 and bug32314
+# Delabella leaves a part's faces bare, on the others some faces stray from the surface:
+# those are meshed again with Watson (`watson_remeshes`).
+cad2sg_step_iges_mode_tests(mesher "step/trj6_b1-ec-214.stp|1" "step/bug32314_corrupted.stp|1"
+  "step/as1_motor.step|0" "step/trj4_pm2-ec-214.stp|0" "iges/bearing.iges|0")
+
+# Accuracy: --measure-deviation at an absolute deflection (argument, model units), default
+# mesher against Watson (tests/scripts/step_iges_check.py check_deviation).
+cad2sg_step_iges_mode_tests(deviation "step/as1-oc-214-mat.stp|0.05" "step/as1_motor.step|2"
+  "step/trj4_pm2-ec-214.stp|0.05" "step/bug31670_russian.stp|0.05" "step/ec_turbine-A.stp|0.05"
+  "iges/bearing.iges|0.05")
 
 # The measurement itself, against geometry: bug24283's sphere (R = 1 mm), the reported
 # maximum equals R - |m - c| over the glb's triangles' centroids and edge midpoints.
