@@ -140,6 +140,11 @@ foreach(_defl 0.05 0.01)
   set_tests_properties(step_iges_deviation_sphere_${_defl} PROPERTIES LABELS "e2e;step_iges" TIMEOUT 60)
 endforeach()
 
+# Batch: several files in one call (tests/scripts/step_iges_check.py check_batch).
+add_test(NAME step_iges_batch
+         COMMAND ${PYTHON3} ${_si_py} batch $<TARGET_FILE:cad2sg> ${_si_c} ${_si_out}/batch)
+set_tests_properties(step_iges_batch PROPERTIES LABELS "e2e;step_iges" TIMEOUT 120)
+
 # Bad inputs: generated ones.
 add_test(NAME step_iges_make_bad COMMAND ${PYTHON3} ${_si_py} make-bad ${_si_c} ${_si_out}/bad)
 set_tests_properties(step_iges_make_bad PROPERTIES FIXTURES_SETUP step_iges_bad LABELS "e2e;step_iges")

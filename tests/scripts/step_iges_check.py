@@ -324,6 +324,45 @@ def check_sphere_deviation(cad2sg, path, out, radius_m, deflection):
     print("ok measured deviation matches the sphere")
 
 
+def check_batch(cad2sg, corpus, out_dir):
+    """Several files in one call: each converted into the -o directory, a bad one reported
+    (exit 2 at the end) without stopping the others, the JSON report listing every file;
+    -o naming a file, or two inputs with one output name, are usage errors (exit 64)."""
+    import shutil
+    shutil.rmtree(out_dir, ignore_errors=True)
+    os.makedirs(out_dir)
+    bad = os.path.join(out_dir, "cut.stp")
+    src = open(os.path.join(corpus, "step", "as1-oc-214-mat.stp"), "rb").read()
+    open(bad, "wb").write(src[: len(src) // 2])
+    good = [os.path.join(corpus, "step", "as1-oc-214-mat.stp"), os.path.join(corpus, "iges", "bearing.iges")]
+    dest = os.path.join(out_dir, "glb")
+    report = os.path.join(out_dir, "batch.json")
+    p, secs = run([cad2sg, good[0], bad, good[1], "-o", dest, "--json", report])
+    if p.returncode != 2:
+        fail(f"expected exit 2 (one bad file), got {p.returncode}: {p.stderr.strip()[-300:]}")
+    if "cut.stp" not in p.stderr:
+        fail(f"the bad file is not named on stderr: {p.stderr.strip()[-300:]}")
+    written = sorted(os.listdir(dest))
+    if written != ["as1-oc-214-mat.glb", "bearing.glb"]:
+        fail(f"expected the two good files' glb and nothing else, got {written}")
+    r = json.load(open(report))
+    if r["converted"] != 2 or r["failed"] != 1 or len(r["files"]) != 3:
+        fail(f"report: {r['converted']} converted, {r['failed']} failed, {len(r['files'])} entries")
+    if "error" not in r["files"][1] or "cut.stp" not in r["files"][1]["error"]:
+        fail(f"report entry of the bad file: {r['files'][1]}")
+    if r["files"][0].get("parts") != 18 or r["files"][2].get("parts") != 1:
+        fail("report entries of the good files lack their counts")
+    print(f"ok batch: 2 of 3 converted, the bad one reported ({secs:.1f} s)")
+    for args, what in (([good[0], good[1], "-o", report], "-o naming a file"),
+                       ([good[0], good[0], "-o", os.path.join(out_dir, "twice")], "two inputs, one output")):
+        p, _ = run([cad2sg] + args)
+        if p.returncode != 64:
+            fail(f"{what}: expected exit 64, got {p.returncode}")
+        if os.path.exists(os.path.join(out_dir, "twice")):
+            fail(f"{what}: something was written")
+        print(f"ok {what}: exit 64, {p.stderr.strip().splitlines()[-1]}")
+
+
 def check_bad(cad2sg, path, out, text):
     if os.path.exists(out):
         os.remove(out)
@@ -358,6 +397,9 @@ def main():
         check_info(cad2sg, path, int(sys.argv[4]), int(sys.argv[5]), parse_opts(sys.argv[6:]))
     elif mode == "convert":
         check_convert(cad2sg, path, sys.argv[4], int(sys.argv[5]), int(sys.argv[6]), sys.argv[7:])
+    elif mode == "batch":
+        # path = the corpus directory
+        check_batch(cad2sg, path, sys.argv[4])
     elif mode == "sphere-deviation":
         check_sphere_deviation(cad2sg, path, sys.argv[4], float(sys.argv[5]), float(sys.argv[6]))
     elif mode == "deviation":
