@@ -32,10 +32,10 @@ std::string human_bytes(size_t b) {
     return fmt::format("{} B", b);
 }
 
-/// Converts `file` to `out`, prints its summary to `human` and returns its JSON report.
-/// Throws InputError / OutputError.
+/// Converts `file` to `out`, prints its summary to `human` and returns its JSON report
+/// (`batch`: the caller has printed the file's name already). Throws InputError / OutputError.
 nlohmann::json convert_one(const MainArgs& a, const std::string& file,
-                           const std::filesystem::path& out, std::FILE* human) {
+                           const std::filesystem::path& out, std::FILE* human, bool batch = false) {
     ImportOptions opt = a.opt;
     opt.progress = make_progress(true);
     const auto t0 = std::chrono::steady_clock::now();
@@ -52,7 +52,10 @@ nlohmann::json convert_one(const MainArgs& a, const std::string& file,
     const GltfWriteReport w = write_gltf(s, out, a.gltf);
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-    fmt::print(human, "{} -> {}\n", file, out.string());
+    if (batch)
+        fmt::print(human, "  -> {}\n", out.string());
+    else
+        fmt::print(human, "{} -> {}\n", file, out.string());
     fmt::print(human, "  {} parts ({} instanced), {} unique meshes, {} materials, {} triangles\n",
                st.parts, st.instanced_parts, st.meshes, st.materials, st.triangles);
     fmt::print(human, "  output {}{}; read {:.2f} s, tessellate {:.2f} s, write {:.2f} s, total {:.2f} s\n",
@@ -158,18 +161,18 @@ std::function<int()> setup_main_job(CLI::App& app) {
         int code = 0;
         for (size_t k = 0; k < a->files.size(); ++k) {
             const std::string& file = a->files[k];
-            fmt::print(human, "[{}/{}] ", k + 1, a->files.size());
+            fmt::print(human, "[{}/{}] {}\n", k + 1, a->files.size(), file);
             std::fflush(human);
             try {
-                results.push_back(convert_one(*a, file, outs[k], human));
+                results.push_back(convert_one(*a, file, outs[k], human, true));
             } catch (const InputError& e) {
-                fmt::print(human, "{}: failed\n", file);
+                std::fflush(human);
                 spdlog::error("{}", e.what());
                 results.push_back({{"input", file}, {"error", e.what()}, {"exit_code", 2}});
                 ++failed;
                 code = code ? code : 2;
             } catch (const OutputError& e) {
-                fmt::print(human, "{}: failed\n", file);
+                std::fflush(human);
                 spdlog::error("{}", e.what());
                 results.push_back({{"input", file}, {"error", e.what()}, {"exit_code", 3}});
                 ++failed;
