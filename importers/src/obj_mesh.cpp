@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "obj_internal.h"
 #include "obj_parser.h"
@@ -282,7 +283,10 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
     int64_t zero_normals = 0;
     size_t missing = 0;
     uint32_t vmin = kNone, vmax = 0;  // positions of the corners that need a normal
+    uint32_t all_min = kNone, all_max = 0;  // positions of all corners
     for (Corner& k : tc) {
+        all_min = std::min(all_min, k.v);
+        all_max = std::max(all_max, k.v);
         if (k.vn != kNone) {
             const float* q = N + 3 * size_t(k.vn);
             if (!(double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] > 1e-30)) {
@@ -371,9 +375,31 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
     }
 
     // 3. Weld (position, texcoord, normal source), emitting indices grouped by material.
+    //    Where the part's positions span a compact range (as for the normals above), the
+    //    vertices of each position are chained from a table indexed by position: corners
+    //    of neighbouring triangles share positions, so its lookups stay in cache, unlike a
+    //    hash table's. Otherwise the hash table. Same vertices in the same order either way.
     std::vector<VertexKey> keys;
     keys.reserve(tc.size() / 4);
-    WeldTable table(tc.size() / 3);
+    const size_t span = size_t(all_max) - all_min + 1;
+    const bool by_position = span <= 2 * tc.size() + 1024;
+    std::vector<uint32_t> head(by_position ? span : 0, kNone), next;
+    std::optional<WeldTable> table;
+    if (by_position)
+        next.reserve(tc.size() / 4);
+    else
+        table.emplace(tc.size() / 3);
+    auto weld = [&](const VertexKey& key) -> uint32_t {
+        if (!by_position) return table->insert(key, keys);
+        uint32_t& h = head[key.v - all_min];
+        for (uint32_t i = h; i != kNone; i = next[i])
+            if (keys[i].vt == key.vt && keys[i].n == key.n) return i;
+        const auto id = static_cast<uint32_t>(keys.size());
+        keys.push_back(key);
+        next.push_back(h);
+        h = id;
+        return id;
+    };
     mesh.indices.reserve(tc.size());
     std::vector<bool> run_done(runs.size(), false);
     for (size_t r = 0; r < runs.size(); ++r) {
@@ -389,13 +415,16 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
                 const uint64_t nsrc = (k.vn & kGenerated) == 0
                                           ? uint64_t(k.vn)
                                           : ((uint64_t(1) << 32) | (k.vn & ~kGenerated));
-                mesh.indices.push_back(table.insert({k.v, k.vt, nsrc}, keys));
+                mesh.indices.push_back(weld({k.v, k.vt, nsrc}));
             }
         }
         prim.index_count = static_cast<uint32_t>(mesh.indices.size()) - prim.first_index;
         if (prim.index_count) mesh.primitives.push_back(prim);
     }
     tc = {};
+    head = {};
+    next = {};
+    table.reset();
 
     // 4. Attributes relative to the part's box centre (float keeps precision near the part).
     Aabb box;
