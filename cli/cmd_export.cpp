@@ -165,18 +165,16 @@ std::function<int()> setup_main_job(CLI::App& app) {
             std::fflush(human);
             try {
                 results.push_back(convert_one(*a, file, outs[k], human, true));
-            } catch (const InputError& e) {
+            } catch (const Error& e) {
+                // A bad input (exit 2) or an output that cannot be written (3) fails this
+                // file only; a usage error ends the batch.
+                if (dynamic_cast<const UsageError*>(&e)) throw;
+                const int c = dynamic_cast<const OutputError*>(&e) ? 3 : 2;
                 std::fflush(human);
                 spdlog::error("{}", e.what());
-                results.push_back({{"input", file}, {"error", e.what()}, {"exit_code", 2}});
+                results.push_back({{"input", file}, {"error", e.what()}, {"exit_code", c}});
                 ++failed;
-                code = code ? code : 2;
-            } catch (const OutputError& e) {
-                std::fflush(human);
-                spdlog::error("{}", e.what());
-                results.push_back({{"input", file}, {"error", e.what()}, {"exit_code", 3}});
-                ++failed;
-                code = code ? code : 3;
+                code = code ? code : c;
             }
         }
         const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
