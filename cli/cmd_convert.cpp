@@ -94,9 +94,7 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
         throw InputError(a.in, "no geometry to write (0 triangulated parts)");
     fmt::print("{}: {} parts, {} nodes, depth {}, {} triangles\n", a.in, before.parts, before.nodes,
                before.max_depth, before.triangles);
-    if (rep.deviation_samples > 0)
-        fmt::print("tessellation deviation from the B-rep: max {:.3g} m, rms {:.3g} m ({} points)\n",
-                   rep.deviation_max, rep.deviation_rms, rep.deviation_samples);
+    if (rep.deviation_samples > 0) fmt::print("tessellation deviation: {}\n", deviation_summary(rep));
 
     nlohmann::json j;
     j["input"] = a.in;

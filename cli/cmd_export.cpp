@@ -63,8 +63,7 @@ nlohmann::json convert_one(const MainArgs& a, const std::string& file,
                a.gltf.draco ? " (Draco)" : a.gltf.quantize ? " (quantized)" : "", rep.read_seconds,
                rep.tessellate_seconds, w.seconds, total);
     if (rep.deviation_samples > 0)
-        fmt::print(human, "  tessellation deviation from the B-rep: max {:.3g} m, rms {:.3g} m ({} points)\n",
-                   rep.deviation_max, rep.deviation_rms, rep.deviation_samples);
+        fmt::print(human, "  tessellation deviation: {}\n", deviation_summary(rep));
     if (a.gltf.quantize)
         fmt::print(human, "  quantization error: positions max {:.3g} m, normals max {:.2f} deg\n",
                    w.quantize_max_error, w.quantize_max_normal_deg);

@@ -58,9 +58,7 @@ int run_info(InfoArgs& a, CLI::App& cmd) {
                        b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z, b.size().x,
                        b.size().y, b.size().z);
         }
-        if (rep.deviation_samples > 0)
-            fmt::print("deviation     max {:.3g} m, rms {:.3g} m from the B-rep ({} points)\n",
-                       rep.deviation_max, rep.deviation_rms, rep.deviation_samples);
+        if (rep.deviation_samples > 0) fmt::print("deviation     {}\n", deviation_summary(rep));
         for (const auto& [k, v] : s.notes) fmt::print("skipped       {}: {}\n", k, v);
         if (a.validate) {
             fmt::print("valid         {}\n", problems.empty() ? "yes" : "NO");

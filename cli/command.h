@@ -54,4 +54,6 @@ void add_draco_options(CLI::App& cmd, GltfWriteOptions& gltf, const std::string&
 /// Logs an import's warnings (grouped) at warning level.
 void log_import_warnings(const ImportReport& r);
 nlohmann::json import_report_json(const ImportReport& r);
+/// "max X m, rms Y m from the B-rep (N points)" for --measure-deviation; "" if not measured.
+std::string deviation_summary(const ImportReport& r);
 }  // namespace cad2sg::cli

@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "cad2sg/graph/errors.h"
@@ -72,6 +73,12 @@ void log_import_warnings(const ImportReport& r) {
     for (size_t i = 0; i < shown; ++i) spdlog::warn("{}", r.warnings[i]);
     if (r.warnings.size() > shown)
         spdlog::warn("... and {} more warning(s)", r.warnings.size() - shown);
+}
+
+std::string deviation_summary(const ImportReport& r) {
+    if (r.deviation_samples <= 0) return {};
+    return fmt::format("max {:.3g} m, rms {:.3g} m from the B-rep ({} points)", r.deviation_max,
+                       r.deviation_rms, r.deviation_samples);
 }
 
 nlohmann::json import_report_json(const ImportReport& r) {
