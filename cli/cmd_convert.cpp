@@ -188,8 +188,7 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
                             {"write_seconds", w.seconds}};
         if (a.gltf.draco) e["draco_error_m"] = {{"max", w.draco_max_error}, {"rms", w.draco_rms_error}};
         if (a.gltf.quantize) {
-            fmt::print("{:<12} quantization error: positions max {:.3g} m, normals max {:.2f} deg\n",
-                       "", w.quantize_max_error, w.quantize_max_normal_deg);
+            fmt::print("{:<12} quantization error: {}\n", "", quantize_summary(w));
             e["quantize_error"] = {{"max_m", w.quantize_max_error},
                                    {"max_normal_deg", w.quantize_max_normal_deg}};
         }

@@ -65,8 +65,7 @@ nlohmann::json convert_one(const MainArgs& a, const std::string& file,
     if (rep.deviation_samples > 0)
         fmt::print(human, "  tessellation deviation: {}\n", deviation_summary(rep));
     if (a.gltf.quantize)
-        fmt::print(human, "  quantization error: positions max {:.3g} m, normals max {:.2f} deg\n",
-                   w.quantize_max_error, w.quantize_max_normal_deg);
+        fmt::print(human, "  quantization error: {}\n", quantize_summary(w));
     if (!rep.warnings.empty()) fmt::print(human, "  {} warning(s)\n", rep.warnings.size());
 
     nlohmann::json j = stats_json(st);

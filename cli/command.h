@@ -41,6 +41,7 @@ namespace cad2sg {
 struct ImportOptions;
 struct ImportReport;
 struct GltfWriteOptions;
+struct GltfWriteReport;
 }  // namespace cad2sg
 
 namespace cad2sg::cli {
@@ -56,4 +57,6 @@ void log_import_warnings(const ImportReport& r);
 nlohmann::json import_report_json(const ImportReport& r);
 /// "max X m, rms Y m from the B-rep (N points)" for --measure-deviation; "" if not measured.
 std::string deviation_summary(const ImportReport& r);
+/// "positions max X m, normals max Y deg" of a --quantize write.
+std::string quantize_summary(const GltfWriteReport& w);
 }  // namespace cad2sg::cli

@@ -81,6 +81,11 @@ std::string deviation_summary(const ImportReport& r) {
                        r.deviation_rms, r.deviation_samples);
 }
 
+std::string quantize_summary(const GltfWriteReport& w) {
+    return fmt::format("positions max {:.3g} m, normals max {:.2f} deg", w.quantize_max_error,
+                       w.quantize_max_normal_deg);
+}
+
 nlohmann::json import_report_json(const ImportReport& r) {
     nlohmann::json j;
     j["format"] = r.format;

@@ -213,6 +213,7 @@ public:
         } else if (opt_.quantize) {
             model_.extensionsUsed.push_back("KHR_mesh_quantization");
             model_.extensionsRequired.push_back("KHR_mesh_quantization");
+            dequant_.assign(scene_.meshes.size(), glm::dmat4(1.0));
         }
 
         const size_t n = scene_.node_count();
@@ -347,15 +348,11 @@ private:
     void quantize_vertices(size_t mesh_id, const std::vector<glm::vec3>& normals,
                            std::vector<int16_t>& qpos, std::vector<int8_t>& qnrm) {
         const Mesh& mesh = scene_.meshes[mesh_id];
-        glm::dvec3 mn(std::numeric_limits<double>::max()), mx(-std::numeric_limits<double>::max());
-        for (const glm::vec3& p : mesh.positions) {
-            mn = glm::min(mn, glm::dvec3(p));
-            mx = glm::max(mx, glm::dvec3(p));
-        }
+        const auto [lo, hi] = position_min_max(mesh.positions);
+        const glm::dvec3 mn(lo[0], lo[1], lo[2]), mx(hi[0], hi[1], hi[2]);
         const glm::dvec3 centre = 0.5 * (mn + mx);
         double half = 0.5 * std::max({mx.x - mn.x, mx.y - mn.y, mx.z - mn.z});
         if (!(half > 0.0) || !std::isfinite(half)) half = 1.0;
-        if (dequant_.size() < scene_.meshes.size()) dequant_.assign(scene_.meshes.size(), glm::dmat4(1.0));
         dequant_[mesh_id] =
             glm::scale(glm::translate(glm::dmat4(1.0), centre), glm::dvec3(half));
         qpos.assign(mesh.positions.size() * 4, 0);

@@ -166,11 +166,37 @@ inline uint64_t hash_key(const VertexKey& k) {
     return h ^ (h >> 31);
 }
 
-/// Open-addressing table of vertex ids; keys live in `keys` (the output vertex list).
+/// Whether positions [lo, hi] are few enough against `count` items to index an array by.
+inline bool compact_range(uint32_t lo, uint32_t hi, size_t count) {
+    return lo <= hi && size_t(hi) - lo + 1 <= 2 * count + 1024;
+}
+
+/// Vertex ids by key; keys live in `keys` (the output vertex list), ids in first-insert
+/// order. Where the part's positions [vmin, vmax] are compact, the vertices of each position
+/// are chained from an array indexed by position: corners of neighbouring triangles share
+/// positions, so lookups stay in cache. Otherwise an open-addressing hash table.
 class WeldTable {
 public:
-    explicit WeldTable(size_t expected) { rehash(std::max<size_t>(64, expected * 2)); }
+    WeldTable(uint32_t vmin, uint32_t vmax, size_t corners)
+        : vmin_(vmin), by_position_(compact_range(vmin, vmax, corners)) {
+        if (by_position_) {
+            head_.assign(size_t(vmax) - vmin + 1, kNone);
+            next_.reserve(corners / 4);
+        } else {
+            rehash(std::max<size_t>(64, corners / 3 * 2));
+        }
+    }
     uint32_t insert(const VertexKey& k, std::vector<VertexKey>& keys) {
+        if (by_position_) {
+            uint32_t& h = head_[k.v - vmin_];
+            for (uint32_t i = h; i != kNone; i = next_[i])
+                if (keys[i] == k) return i;
+            const auto id = static_cast<uint32_t>(keys.size());
+            keys.push_back(k);
+            next_.push_back(h);
+            h = id;
+            return id;
+        }
         if ((keys.size() + 1) * 2 > slots_.size()) rehash(slots_.size() * 2, &keys);
         size_t i = hash_key(k) & mask_;
         for (;;) {
@@ -198,7 +224,10 @@ private:
             slots_[i] = static_cast<uint32_t>(id);
         }
     }
-    std::vector<uint32_t> slots_;
+    uint32_t vmin_;
+    bool by_position_;
+    std::vector<uint32_t> head_, next_;  ///< position-indexed chains
+    std::vector<uint32_t> slots_;        ///< hash table
     size_t mask_ = 0;
 };
 
@@ -315,8 +344,8 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
         std::vector<uint32_t> by_pos;     // corner ids grouped by position
         std::vector<uint32_t> group_end;  // exclusive end in by_pos of each group
         by_pos.reserve(missing);
-        const size_t range = size_t(vmax) - vmin + 1;
-        if (range <= 2 * missing + 1024) {
+        if (compact_range(vmin, vmax, missing)) {
+            const size_t range = size_t(vmax) - vmin + 1;
             std::vector<uint32_t> start(range + 1, 0);
             for (const Corner& k : tc)
                 if (k.vn == kNone) ++start[k.v - vmin + 1];
@@ -375,31 +404,9 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
     }
 
     // 3. Weld (position, texcoord, normal source), emitting indices grouped by material.
-    //    Where the part's positions span a compact range (as for the normals above), the
-    //    vertices of each position are chained from a table indexed by position: corners
-    //    of neighbouring triangles share positions, so its lookups stay in cache, unlike a
-    //    hash table's. Otherwise the hash table. Same vertices in the same order either way.
     std::vector<VertexKey> keys;
     keys.reserve(tc.size() / 4);
-    const size_t span = size_t(all_max) - all_min + 1;
-    const bool by_position = span <= 2 * tc.size() + 1024;
-    std::vector<uint32_t> head(by_position ? span : 0, kNone), next;
-    std::optional<WeldTable> table;
-    if (by_position)
-        next.reserve(tc.size() / 4);
-    else
-        table.emplace(tc.size() / 3);
-    auto weld = [&](const VertexKey& key) -> uint32_t {
-        if (!by_position) return table->insert(key, keys);
-        uint32_t& h = head[key.v - all_min];
-        for (uint32_t i = h; i != kNone; i = next[i])
-            if (keys[i].vt == key.vt && keys[i].n == key.n) return i;
-        const auto id = static_cast<uint32_t>(keys.size());
-        keys.push_back(key);
-        next.push_back(h);
-        h = id;
-        return id;
-    };
+    std::optional<WeldTable> table(std::in_place, all_min, all_max, tc.size());
     mesh.indices.reserve(tc.size());
     std::vector<bool> run_done(runs.size(), false);
     for (size_t r = 0; r < runs.size(); ++r) {
@@ -415,16 +422,14 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
                 const uint64_t nsrc = (k.vn & kGenerated) == 0
                                           ? uint64_t(k.vn)
                                           : ((uint64_t(1) << 32) | (k.vn & ~kGenerated));
-                mesh.indices.push_back(weld({k.v, k.vt, nsrc}));
+                mesh.indices.push_back(table->insert({k.v, k.vt, nsrc}, keys));
             }
         }
         prim.index_count = static_cast<uint32_t>(mesh.indices.size()) - prim.first_index;
         if (prim.index_count) mesh.primitives.push_back(prim);
     }
     tc = {};
-    head = {};
-    next = {};
-    table.reset();
+    table.reset();  // frees it before the attributes are built
 
     // 4. Attributes relative to the part's box centre (float keeps precision near the part).
     Aabb box;

@@ -41,15 +41,15 @@
 #include <BRep_Builder.hxx>
 #include <BRep_Tool.hxx>
 #include <Bnd_Box.hxx>
+#include <Geom_Surface.hxx>
 #include <Interface_Check.hxx>
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
 #include <Message_ProgressIndicator.hxx>
 #include <Message_ProgressScope.hxx>
-#include <Geom_Surface.hxx>
 #include <Poly_Triangulation.hxx>
-#include <ShapeAnalysis_Surface.hxx>
 #include <Quantity_ColorRGBA.hxx>
+#include <ShapeAnalysis_Surface.hxx>
 #include <Standard_Failure.hxx>
 #include <StdPrs_ToolTriangulatedShape.hxx>
 #include <TCollection_AsciiString.hxx>
@@ -197,6 +197,13 @@ Material to_material(const std::optional<Quantity_ColorRGBA>& c) {
 // ---------------------------------------------------------------------------------------
 // Tessellation of unique shapes
 
+/// Distances of tessellation samples from the B-rep (document units).
+struct DeviationStats {
+    double max = 0.0;
+    double sum_sq = 0.0;
+    int64_t samples = 0;
+};
+
 /// One unique part shape: tessellated once, its mesh shared by all instances.
 struct UniqueShape {
     TopoDS_Shape shape;            ///< located-free (identity location), orientation kept
@@ -214,11 +221,8 @@ struct UniqueShape {
     double coarsen = 1.0;          ///< deflection factor; >1 on the retry after a timeout
     bool failed = false;
     bool timed_out = false;
-    bool remeshed_watson = false;  ///< Delabella left faces bare; meshed again with Watson
-    // With ImportOptions::measure_deviation (document units):
-    double deviation_max = 0.0;
-    double deviation_sum_sq = 0.0;
-    int64_t deviation_samples = 0;
+    bool remeshed_watson = false;  ///< faces Delabella left bare or astray, meshed with Watson
+    DeviationStats deviation;      ///< with ImportOptions::measure_deviation
     std::string failure;
 };
 
@@ -255,12 +259,12 @@ double tessellation_timeout_seconds() {
 /// the edge midpoints of every triangle. The surface is first evaluated at the mean of the
 /// corners' UV parameters (what BRepMesh's deflection control checks); where that point may
 /// be too far (a parametrisation that bends, a pole, a seam), the nearest surface point is
-/// searched from there (ShapeAnalysis_Surface) and the smaller distance kept. Returns the largest distance (document units), stopping early
-/// once it exceeds `stop_above`; adds the squares and the sample count if asked.
+/// searched from there (ShapeAnalysis_Surface) and the smaller distance kept. Returns the
+/// largest distance (document units), stopping early once it exceeds `stop_above`; adds
+/// every sample to `acc` if given (whose `max` so far also guides the refinement).
 double face_deviation(const TopoDS_Face& face, const Handle(Poly_Triangulation)& tri,
                       const TopLoc_Location& tri_loc, double deflection, double stop_above,
-                      double known_max = 0.0, double* sum_sq = nullptr,
-                      int64_t* samples = nullptr) {
+                      DeviationStats* acc = nullptr) {
     if (tri.IsNull() || !tri->HasUVNodes()) return 0.0;
     TopLoc_Location surf_loc;
     const Handle(Geom_Surface)& surf = BRep_Tool::Surface(face, surf_loc);
@@ -271,9 +275,10 @@ double face_deviation(const TopoDS_Face& face, const Handle(Poly_Triangulation)&
     Handle(ShapeAnalysis_Surface) nearest;  // built on the first sample that needs it
     // The refinement can only lower a distance. Checking against a limit, refine only what
     // would fail it; measuring, what might raise the maximum (above half of the largest
-    // distance so far, `known_max` from the faces before): the maximum is then the nearest-
-    // point distance, the RMS an upper bound of it.
+    // distance so far, from the faces before too): the maximum is then the nearest-point
+    // distance, the RMS an upper bound of it.
     double worst = 0.0;
+    const double known_max = acc ? acc->max : 0.0;
     auto refine_above = [&] {
         return std::isfinite(stop_above) ? stop_above : 0.5 * std::max(worst, known_max);
     };
@@ -288,8 +293,11 @@ double face_deviation(const TopoDS_Face& face, const Handle(Poly_Triangulation)&
         }
         if (!std::isfinite(d)) return;
         worst = std::max(worst, d);
-        if (sum_sq) *sum_sq += d * d;
-        if (samples) ++*samples;
+        if (acc) {
+            acc->max = std::max(acc->max, d);
+            acc->sum_sq += d * d;
+            ++acc->samples;
+        }
     };
     const int n = tri->NbNodes();
     for (int t = 1; t <= tri->NbTriangles() && worst <= stop_above; ++t) {
@@ -308,8 +316,8 @@ double face_deviation(const TopoDS_Face& face, const Handle(Poly_Triangulation)&
     return worst;
 }
 
-/// How far past the requested deflection a Delabella mesh may stray before the part is
-/// meshed again with Watson (Watson itself overshoots by up to 1.12x on as1_motor's torus).
+/// How far past the requested deflection a Delabella face may stray before it is meshed
+/// again with Watson (Watson itself overshoots by up to 1.12x on as1_motor's torus).
 constexpr double kDelabellaDeviationLimit = 1.5;
 
 void tessellate(UniqueShape& u, const XdeUnits& units, const ImportOptions& opt, double def_rel,
@@ -382,10 +390,8 @@ void tessellate(UniqueShape& u, const XdeUnits& units, const ImportOptions& opt,
             }
             if (!tri->HasNormals()) StdPrs_ToolTriangulatedShape::ComputeNormals(face, tri);
             if (opt.measure_deviation)
-                u.deviation_max = std::max(
-                    u.deviation_max,
-                    face_deviation(face, tri, loc, deflection, std::numeric_limits<double>::infinity(),
-                                   u.deviation_max, &u.deviation_sum_sq, &u.deviation_samples));
+                face_deviation(face, tri, loc, deflection, std::numeric_limits<double>::infinity(),
+                               &u.deviation);
             const gp_Trsf trsf = loc.Transformation();
             const bool identity = trsf.Form() == gp_Identity;
             const bool mirrored = trsf.VectorialPart().Determinant() < 0.0;
@@ -585,9 +591,7 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
                 u.untriangulated_faces = r.work->u.untriangulated_faces;
                 u.failed = r.work->u.failed;
                 u.remeshed_watson = r.work->u.remeshed_watson;
-                u.deviation_max = r.work->u.deviation_max;
-                u.deviation_sum_sq = r.work->u.deviation_sum_sq;
-                u.deviation_samples = r.work->u.deviation_samples;
+                u.deviation = r.work->u.deviation;
                 u.timed_out = u.timed_out || r.work->u.timed_out;
                 u.failure = std::move(r.work->u.failure);
                 lk.lock();
@@ -1076,9 +1080,9 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         faces_total += static_cast<int64_t>(u.face_count);
         faces_untriangulated += static_cast<int64_t>(u.untriangulated_faces);
         if (u.remeshed_watson) ++report.counts["watson_remeshes"];
-        report.deviation_max = std::max(report.deviation_max, u.deviation_max * to_m);
-        deviation_sum_sq += u.deviation_sum_sq * to_m * to_m;
-        report.deviation_samples += u.deviation_samples;
+        report.deviation_max = std::max(report.deviation_max, u.deviation.max * to_m);
+        deviation_sum_sq += u.deviation.sum_sq * to_m * to_m;
+        report.deviation_samples += u.deviation.samples;
         if (u.failed) report.warn(fmt::format("tessellation failed for a part: {}", u.failure));
         if (u.timed_out) {
             ++report.counts["tessellation_timeouts"];
