@@ -84,6 +84,7 @@ private:
         int roots = 0;
         std::string unit_name;
         int unit_flag = 0;
+        HealedShapes healed;
         {
             OcctMessageCapture capture;
             IGESControl_Controller::Init();
@@ -115,6 +116,8 @@ private:
             roots = reader.NbRootsForTransfer();
             transferred = transfer_roots(reader, doc, report);
             add_reader_checks(reader.WS()->ModelCheckList(), capture.lines(), report);
+            healed = healing.heal_deferred(import_threads(opt));
+            note_healing(healed, report);
         }
         report.read_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
@@ -146,7 +149,7 @@ private:
                                               : fmt::format("no geometry: none of its {} root "
                                                             "entities gave a shape",
                                                             roots));
-        return build_scene_from_xde(doc, units, file, opt, report);
+        return build_scene_from_xde(doc, units, file, opt, report, &healed);
     }
 
     static void check_text(const std::filesystem::path& path, const std::string& file) {

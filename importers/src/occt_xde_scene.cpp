@@ -68,15 +68,7 @@
 #include <XCAFDoc_ShapeTool.hxx>
 #include <XCAFDoc_VisMaterial.hxx>
 #include <XCAFDoc_VisMaterialTool.hxx>
-#include <Interface_Static.hxx>
-#include <ShapeExtend_MsgRegistrator.hxx>
-#include <ShapeFix_Face.hxx>
-#include <ShapeFix_Shape.hxx>
-#include <ShapeFix_Solid.hxx>
-#include <ShapeFix_Wire.hxx>
-#include <ShapeProcess_ShapeContext.hxx>
 #include <Standard_ErrorHandler.hxx>
-#include <XSAlgo.hxx>
 #include <gp_Trsf.hxx>
 
 #include <fmt/format.h>
@@ -695,91 +687,17 @@ std::string clean_name(std::string s) {
     return out;
 }
 
-namespace {
-
-/// XSAlgo container whose shape processing returns the transferred shape as is.
-class NoHealingContainer : public XSAlgo_AlgoContainer {
-public:
-    TopoDS_Shape ProcessShape(const TopoDS_Shape& shape, const Standard_Real, const Standard_Real,
-                              const Standard_CString, const Standard_CString,
-                              Handle(Standard_Transient)&, const Message_ProgressRange&,
-                              const Standard_Boolean) const override {
-        return shape;
-    }
-};
-
-/// XSAlgo's default read-side ShapeFix_Shape pass (what runs when no resource file is
-/// found, as here), minus the costly checks that only repair self-intersecting or tiny
-/// geometry: wire/edge self-intersection, loop wires, face splitting, small-area removal,
-/// notched edges, small edges. Pcurves, seams, wire order, gaps, degenerated edges, shell and
-/// solid orientation stay (switching the solid pass off leaves most faces unmeshable).
-class LightHealingContainer : public XSAlgo_AlgoContainer {
-public:
-    TopoDS_Shape ProcessShape(const TopoDS_Shape& shape, const Standard_Real prec,
-                              const Standard_Real max_tol, const Standard_CString rscfile,
-                              const Standard_CString, Handle(Standard_Transient)& info,
-                              const Message_ProgressRange& progress,
-                              const Standard_Boolean non_manifold) const override {
-        if (shape.IsNull()) return shape;
-        Handle(ShapeProcess_ShapeContext) context =
-            Handle(ShapeProcess_ShapeContext)::DownCast(info);
-        if (context.IsNull()) {
-            Standard_CString rsc = Interface_Static::CVal(rscfile);
-            context = new ShapeProcess_ShapeContext(shape, rsc ? rsc : rscfile);
-            context->SetDetalisation(TopAbs_EDGE);
-        }
-        context->SetNonManifold(non_manifold);
-        info = context;
-        try {
-            OCC_CATCH_SIGNALS
-            Handle(ShapeExtend_MsgRegistrator) msg = new ShapeExtend_MsgRegistrator;
-            Handle(ShapeFix_Shape) sfs = new ShapeFix_Shape;
-            sfs->Init(shape);
-            sfs->SetMsgRegistrator(msg);
-            sfs->SetPrecision(prec);
-            sfs->SetMaxTolerance(max_tol);
-            sfs->FixFaceTool()->FixWireTool()->FixSameParameterMode() = Standard_False;
-            sfs->FixSolidTool()->CreateOpenSolidMode() = Standard_False;
-            const Handle(ShapeFix_Face)& ff = sfs->FixFaceTool();
-            const Handle(ShapeFix_Wire)& fw = ff->FixWireTool();
-            ff->FixIntersectingWiresMode() = 0;
-            ff->FixLoopWiresMode() = 0;
-            ff->FixSplitFaceMode() = 0;
-            ff->FixSmallAreaWireMode() = 0;
-            ff->RemoveSmallAreaFaceMode() = 0;
-            fw->FixSelfIntersectionMode() = 0;
-            fw->FixIntersectingEdgesMode() = 0;
-            fw->FixNonAdjacentIntersectingEdgesMode() = 0;
-            fw->FixSelfIntersectingEdgeMode() = 0;
-            fw->FixNotchedEdgesMode() = 0;
-            fw->FixSmallMode() = 0;
-            sfs->Perform(progress);
-            const TopoDS_Shape result = sfs->Shape();
-            if (!result.IsNull() && result != shape) {
-                context->RecordModification(sfs->Context(), msg);
-                context->SetResult(result);
-            }
-        } catch (const Standard_Failure&) {
-            // As XSAlgo: a failed fix leaves the shape as transferred.
-        }
-        return context->Result();
-    }
-};
-
-}  // namespace
-
-ShapeHealingGuard::ShapeHealingGuard(bool heal, bool light) {
-    if (heal && !light) return;
-    XSAlgo::Init();
-    saved_ = XSAlgo::AlgoContainer();
-    if (heal)
-        XSAlgo::SetAlgoContainer(new LightHealingContainer());
-    else
-        XSAlgo::SetAlgoContainer(new NoHealingContainer());
+unsigned import_threads(const ImportOptions& opt) {
+    if (!opt.parallel) return 1;
+    return opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
 }
 
-ShapeHealingGuard::~ShapeHealingGuard() {
-    if (!saved_.IsNull()) XSAlgo::SetAlgoContainer(saved_);
+void note_healing(const HealedShapes& healed, ImportReport& report) {
+    if (healed.recorded == 0) return;
+    report.stage_seconds["heal"] = healed.seconds;
+    report.counts["healed_shapes"] = static_cast<int64_t>(healed.changed);
+    spdlog::debug("light healing: {} of {} shapes changed, {} groups on {} threads, {:.3f} s",
+                  healed.changed, healed.recorded, healed.groups, healed.threads, healed.seconds);
 }
 
 bool healing_would_help(const ImportReport& report) {
@@ -839,7 +757,7 @@ double unit_name_to_metre(std::string name) {
 
 Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& units,
                            const std::string& file, const ImportOptions& opt,
-                           ImportReport& report) {
+                           ImportReport& report, const HealedShapes* healed) {
     const Handle(XCAFDoc_ShapeTool) st = XCAFDoc_DocumentTool::ShapeTool(doc->Main());
     const Handle(XCAFDoc_ColorTool) ct = XCAFDoc_DocumentTool::ColorTool(doc->Main());
     const Handle(XCAFDoc_VisMaterialTool) vt = XCAFDoc_DocumentTool::VisMaterialTool(doc->Main());
@@ -936,6 +854,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         if (it == unique_of.end()) {
             UniqueShape u;
             u.shape = shape.Located(TopLoc_Location());
+            if (healed) u.shape = healed->apply(u.shape);
             u.definition = def;
             it = unique_of.emplace(key, static_cast<int32_t>(uniques.size())).first;
             uniques.push_back(std::move(u));
@@ -963,8 +882,15 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
                 const auto c = label_color(ct, vt, subs.Value(i));
                 if (!c) continue;
                 const auto mat = static_cast<int32_t>(builder.add_material(to_material(c)));
-                for (TopExp_Explorer ex(sub, TopAbs_FACE); ex.More(); ex.Next())
-                    face_color[ex.Current().TShape().get()] = mat;
+                for (TopExp_Explorer ex(sub, TopAbs_FACE); ex.More(); ex.Next()) {
+                    if (!healed) {
+                        face_color[ex.Current().TShape().get()] = mat;
+                        continue;
+                    }
+                    healed->for_each_face(ex.Current(), [&](const TopoDS_Shape& f) {
+                        face_color[f.TShape().get()] = mat;
+                    });
+                }
             }
         }
         for (TopExp_Explorer ex(u.shape, TopAbs_FACE); ex.More(); ex.Next()) {
@@ -994,8 +920,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
         return uniques[a].face_count > uniques[b].face_count;
     });
-    unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
-    if (!opt.parallel) threads = 1;
+    const unsigned threads = import_threads(opt);
     size_t done = 0;
     auto on_done = [&] {
         ++done;

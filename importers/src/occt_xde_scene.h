@@ -16,6 +16,7 @@
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
+#include "occt_healing.h"
 
 namespace cad2sg::detail {
 
@@ -35,11 +36,13 @@ public:
 
 /// Builds the Scene of `doc` (see occt_xde_scene.cpp for the mapping rules: node per part
 /// instance, shared meshes, colors, units, far-origin precision). Fills the tessellation time
-/// and counts in `report`. Throws NoGeometryError naming `file` when the document holds no
+/// and counts in `report`. Part shapes and face colors go through `healed` (a deferred light
+/// healing) where given. Throws NoGeometryError naming `file` when the document holds no
 /// geometry at all.
 [[nodiscard]] Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& units,
                                          const std::string& file, const ImportOptions& opt,
-                                         ImportReport& report);
+                                         ImportReport& report,
+                                         const HealedShapes* healed = nullptr);
 
 /// A new, empty XCAF document (thread-safe).
 [[nodiscard]] Handle(TDocStd_Document) new_xcaf_document();
@@ -74,24 +77,15 @@ private:
 }  // namespace cad2sg::detail
 
 #include <Interface_CheckIterator.hxx>
-#include <XSAlgo_AlgoContainer.hxx>
 
 namespace cad2sg::detail {
 
-/// While it lives, the STEP and IGES transfers run the shape healing (the ShapeFix_Shape pass
-/// XSAlgo runs on every transferred shape) in full, `light` (without the costly
-/// self-intersection and small-geometry repairs), or not at all (`heal` false); restores the
-/// previous container after. Use under an OcctMessageCapture (the container is process-wide).
-class ShapeHealingGuard {
-public:
-    explicit ShapeHealingGuard(bool heal, bool light = false);
-    ~ShapeHealingGuard();
-    ShapeHealingGuard(const ShapeHealingGuard&) = delete;
-    ShapeHealingGuard& operator=(const ShapeHealingGuard&) = delete;
+/// Worker threads for an import: ImportOptions::threads, all cores by default, 1 when not
+/// parallel.
+[[nodiscard]] unsigned import_threads(const ImportOptions& opt);
 
-private:
-    Handle(XSAlgo_AlgoContainer) saved_;
-};
+/// The deferred healing's time and counts in the report (stage "heal", "healed_shapes").
+void note_healing(const HealedShapes& healed, ImportReport& report);
 
 /// True if an import with healing off should be redone with healing: some faces gave no
 /// triangles (and not because meshing timed out).

@@ -239,6 +239,7 @@ private:
         std::vector<std::string> length_units;
         bool transferred = false;
         int roots = 0;
+        HealedShapes healed;
         {
             OcctMessageCapture capture;
             STEPControl_Controller::Init();
@@ -285,6 +286,8 @@ private:
             roots = reader.NbRootsForTransfer();
             transferred = transfer_roots(reader, doc, report);
             add_reader_checks(base.WS()->ModelCheckList(), capture.lines(), report);
+            healed = healing.heal_deferred(import_threads(opt));
+            note_healing(healed, report);
         }
         report.read_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
@@ -314,7 +317,7 @@ private:
             try {
                 spdlog::debug("{}: read in {:.2f} s, unit {}", file, report.read_seconds,
                               report.unit);
-                Scene s = build_scene_from_xde(doc, units, file, opt, report);
+                Scene s = build_scene_from_xde(doc, units, file, opt, report, &healed);
                 // Mixed files: the B-rep wins; the tessellated parts are only counted.
                 if (Ap242Tessellated::contains_tessellation(path))
                     if (const int64_t n = Ap242Tessellated::count_items(path); n > 0)

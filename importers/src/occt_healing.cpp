@@ -1,0 +1,266 @@
+#include "occt_healing.h"
+
+#include <BRep_Builder.hxx>
+#include <BRep_Tool.hxx>
+#include <Geom_Surface.hxx>
+#include <Message_ProgressRange.hxx>
+#include <ShapeFix_Face.hxx>
+#include <ShapeFix_Shape.hxx>
+#include <ShapeFix_Solid.hxx>
+#include <ShapeFix_Wire.hxx>
+#include <ShapeBuild_ReShape.hxx>
+#include <Standard_ErrorHandler.hxx>
+#include <Standard_Failure.hxx>
+#include <TopExp_Explorer.hxx>
+#include <TopoDS.hxx>
+#include <TopoDS_Iterator.hxx>
+#include <XSAlgo.hxx>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <numeric>
+#include <thread>
+#include <unordered_set>
+
+namespace cad2sg::detail {
+
+namespace {
+
+/// XSAlgo container whose shape processing returns the transferred shape as is.
+class NoHealingContainer : public XSAlgo_AlgoContainer {
+public:
+    TopoDS_Shape ProcessShape(const TopoDS_Shape& shape, const Standard_Real, const Standard_Real,
+                              const Standard_CString, const Standard_CString,
+                              Handle(Standard_Transient)&, const Message_ProgressRange&,
+                              const Standard_Boolean) const override {
+        return shape;
+    }
+};
+
+/// XSAlgo's default read-side ShapeFix_Shape pass (what runs when no resource file is
+/// found, as here), minus the costly checks that only repair self-intersecting or tiny
+/// geometry: wire/edge self-intersection, loop wires, face splitting, small-area removal,
+/// notched edges, small edges. Pcurves, seams, wire order, gaps, degenerated edges, shell and
+/// solid orientation stay (switching the solid pass off leaves most faces unmeshable).
+/// Returns the healed shape (`shape` itself if the fix failed) and, in `faces`, what each
+/// face that the fix replaced became (by face TShape; a null shape: removed).
+TopoDS_Shape light_heal(const TopoDS_Shape& shape, double prec, double max_tol,
+                        std::unordered_map<const void*, TopoDS_Shape>& faces) {
+    try {
+        OCC_CATCH_SIGNALS
+        Handle(ShapeFix_Shape) sfs = new ShapeFix_Shape;
+        sfs->Init(shape);
+        sfs->SetPrecision(prec);
+        sfs->SetMaxTolerance(max_tol);
+        sfs->FixFaceTool()->FixWireTool()->FixSameParameterMode() = Standard_False;
+        sfs->FixSolidTool()->CreateOpenSolidMode() = Standard_False;
+        const Handle(ShapeFix_Face)& ff = sfs->FixFaceTool();
+        const Handle(ShapeFix_Wire)& fw = ff->FixWireTool();
+        ff->FixIntersectingWiresMode() = 0;
+        ff->FixLoopWiresMode() = 0;
+        ff->FixSplitFaceMode() = 0;
+        ff->FixSmallAreaWireMode() = 0;
+        ff->RemoveSmallAreaFaceMode() = 0;
+        fw->FixSelfIntersectionMode() = 0;
+        fw->FixIntersectingEdgesMode() = 0;
+        fw->FixNonAdjacentIntersectingEdgesMode() = 0;
+        fw->FixSelfIntersectingEdgeMode() = 0;
+        fw->FixNotchedEdgesMode() = 0;
+        fw->FixSmallMode() = 0;
+        sfs->Perform();
+        const TopoDS_Shape result = sfs->Shape();
+        if (result.IsNull() || result == shape) return shape;
+        // As XSAlgo records it for the transfer (ShapeProcess_ShapeContext): the final
+        // replacement of each face, keys without location.
+        const Handle(ShapeBuild_ReShape)& context = sfs->Context();
+        for (TopExp_Explorer ex(shape, TopAbs_FACE); ex.More(); ex.Next()) {
+            const TopoDS_Shape face = ex.Current().Located(TopLoc_Location());
+            TopoDS_Shape res;
+            if (context->Status(face, res, Standard_True) != 0 && !res.IsEqual(face))
+                faces.emplace(face.TShape().get(), res);
+        }
+        return result;
+    } catch (const Standard_Failure&) {
+        // As XSAlgo: a failed fix leaves the shape as transferred.
+        faces.clear();
+        return shape;
+    }
+}
+
+}  // namespace
+
+/// Records every shape the transfer would heal; the healing runs later (heal_deferred).
+class DeferredHealingContainer : public XSAlgo_AlgoContainer {
+public:
+    struct Recorded {
+        TopoDS_Shape shape;
+        double precision;
+        double max_tolerance;
+    };
+
+    TopoDS_Shape ProcessShape(const TopoDS_Shape& shape, const Standard_Real prec,
+                              const Standard_Real max_tol, const Standard_CString,
+                              const Standard_CString, Handle(Standard_Transient)&,
+                              const Message_ProgressRange&,
+                              const Standard_Boolean) const override {
+        if (shape.IsNull()) return shape;
+        std::lock_guard<std::mutex> g(mutex_);
+        if (seen_.emplace(shape.TShape().get()).second) recorded_.push_back({shape, prec, max_tol});
+        return shape;
+    }
+
+    std::vector<Recorded> take() {
+        std::lock_guard<std::mutex> g(mutex_);
+        seen_.clear();
+        return std::move(recorded_);
+    }
+
+private:
+    mutable std::mutex mutex_;
+    mutable std::vector<Recorded> recorded_;
+    mutable std::unordered_set<const void*> seen_;
+};
+
+ShapeHealingGuard::ShapeHealingGuard(bool heal, bool light) {
+    if (heal && !light) return;
+    XSAlgo::Init();
+    saved_ = XSAlgo::AlgoContainer();
+    if (heal) {
+        deferred_ = new DeferredHealingContainer();
+        XSAlgo::SetAlgoContainer(deferred_);
+    } else {
+        XSAlgo::SetAlgoContainer(new NoHealingContainer());
+    }
+}
+
+ShapeHealingGuard::~ShapeHealingGuard() {
+    if (!saved_.IsNull()) XSAlgo::SetAlgoContainer(saved_);
+}
+
+HealedShapes ShapeHealingGuard::heal_deferred(unsigned threads) {
+    HealedShapes out;
+    if (deferred_.IsNull()) return out;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<DeferredHealingContainer::Recorded> rec = deferred_->take();
+    out.recorded = rec.size();
+
+    // Shapes that share a vertex (so an edge or face) or a surface are healed one after the
+    // other on one thread: ShapeFix writes tolerances, pcurves and flags into shared edges and
+    // vertices in place. Union-find over the shared keys.
+    std::vector<size_t> parent(rec.size());
+    std::iota(parent.begin(), parent.end(), size_t{0});
+    auto find = [&](size_t i) {
+        while (parent[i] != i) i = parent[i] = parent[parent[i]];
+        return i;
+    };
+    std::unordered_map<const void*, size_t> owner;
+    std::vector<size_t> faces(rec.size(), 0);
+    for (size_t i = 0; i < rec.size(); ++i) {
+        auto claim = [&](const void* key) {
+            if (!key) return;
+            auto [it, fresh] = owner.emplace(key, i);
+            if (!fresh) parent[find(i)] = find(it->second);
+        };
+        for (TopExp_Explorer ex(rec[i].shape, TopAbs_VERTEX); ex.More(); ex.Next())
+            claim(ex.Current().TShape().get());
+        for (TopExp_Explorer ex(rec[i].shape, TopAbs_FACE); ex.More(); ex.Next()) {
+            ++faces[i];
+            TopLoc_Location loc;
+            claim(BRep_Tool::Surface(TopoDS::Face(ex.Current()), loc).get());
+        }
+    }
+    std::unordered_map<size_t, size_t> group_of_root;
+    std::vector<std::vector<size_t>> groups;
+    std::vector<size_t> group_faces;
+    for (size_t i = 0; i < rec.size(); ++i) {
+        auto [it, fresh] = group_of_root.emplace(find(i), groups.size());
+        if (fresh) {
+            groups.emplace_back();
+            group_faces.push_back(0);
+        }
+        groups[it->second].push_back(i);
+        group_faces[it->second] += faces[i];
+    }
+    // Largest first, so the last group to start is a small one.
+    std::vector<size_t> order(groups.size());
+    std::iota(order.begin(), order.end(), size_t{0});
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return group_faces[a] > group_faces[b]; });
+
+    struct Healed {
+        TopoDS_Shape result;
+        std::unordered_map<const void*, TopoDS_Shape> faces;
+    };
+    std::vector<Healed> healed(rec.size());
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+        for (size_t k; (k = next.fetch_add(1)) < order.size();)
+            for (size_t i : groups[order[k]])
+                healed[i].result = light_heal(rec[i].shape, rec[i].precision,
+                                              rec[i].max_tolerance, healed[i].faces);
+    };
+    out.groups = groups.size();
+    out.threads = static_cast<unsigned>(
+        std::clamp<size_t>(threads, 1, std::max<size_t>(1, groups.size())));
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < out.threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+
+    for (size_t i = 0; i < rec.size(); ++i) {
+        const TopoDS_Shape& result = healed[i].result;
+        if (result.IsNull() || result == rec[i].shape) continue;
+        ++out.changed;
+        out.items_.emplace(rec[i].shape.TShape().get(), HealedShapes::Item{rec[i].shape, result});
+        out.faces_.merge(healed[i].faces);
+    }
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+}
+
+TopoDS_Shape HealedShapes::apply(const TopoDS_Shape& s) const {
+    if (s.IsNull() || items_.empty()) return s;
+    if (auto it = items_.find(s.TShape().get()); it != items_.end()) {
+        // The result relative to the original's location and orientation, then placed and
+        // oriented as `s`.
+        const Item& item = it->second;
+        TopoDS_Shape r = item.result.Located(item.result.Location() *
+                                             item.original.Location().Inverted());
+        r.Move(s.Location());
+        if (s.Orientation() != item.original.Orientation()) r.Reverse();
+        return r;
+    }
+    if (s.ShapeType() != TopAbs_COMPOUND && s.ShapeType() != TopAbs_COMPSOLID) return s;
+    // A compound of recorded shapes (a part with several representation items). Compounds
+    // nest a few levels at most; the depth is bounded by the file's own nesting.
+    bool changed = false;
+    std::vector<TopoDS_Shape> children;
+    for (TopoDS_Iterator it(s, false, false); it.More(); it.Next()) {
+        children.push_back(apply(it.Value()));
+        changed = changed || !children.back().IsEqual(it.Value());
+    }
+    if (!changed) return s;
+    TopoDS_Shape c = s.EmptyCopied();
+    c.Orientation(TopAbs_FORWARD);
+    c.Location(TopLoc_Location());
+    BRep_Builder b;
+    for (const auto& ch : children) b.Add(c, ch);
+    c.Orientation(s.Orientation());
+    c.Location(s.Location());
+    return c;
+}
+
+void HealedShapes::for_each_face(const TopoDS_Shape& original,
+                                 const std::function<void(const TopoDS_Shape&)>& f) const {
+    auto it = faces_.find(original.TShape().get());
+    if (it == faces_.end()) {
+        f(original);
+        return;
+    }
+    if (it->second.IsNull()) return;  // removed
+    for (TopExp_Explorer ex(it->second, TopAbs_FACE); ex.More(); ex.Next()) f(ex.Current());
+}
+
+}  // namespace cad2sg::detail
