@@ -700,14 +700,6 @@ void note_healing(const HealedShapes& healed, ImportReport& report) {
                   healed.changed, healed.recorded, healed.groups, healed.threads, healed.seconds);
 }
 
-bool healing_would_help(const ImportReport& report) {
-    auto get = [&](const char* k) {
-        auto it = report.counts.find(k);
-        return it == report.counts.end() ? int64_t{0} : it->second;
-    };
-    return get("tessellation_timeouts") == 0 && get("faces") > get("triangulated_faces");
-}
-
 void add_reader_checks(const Interface_CheckIterator& checks,
                        const std::vector<OcctMessageCapture::Line>& messages,
                        ImportReport& report, size_t max_lines) {
@@ -1075,7 +1067,14 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     }
     if (report.deviation_samples > 0)
         report.deviation_rms = std::sqrt(deviation_sum_sq / double(report.deviation_samples));
-    if (faces_untriangulated > 0) notes["untriangulated_faces"] = faces_untriangulated;
+    if (faces_untriangulated > 0) {
+        notes["untriangulated_faces"] = faces_untriangulated;
+        report.warn(fmt::format("{} of {} faces gave no triangles (left out of the meshes){}",
+                                faces_untriangulated, faces_total,
+                                healed && healed->recorded > 0
+                                    ? "; --shape-healing 1 (full healing) may recover some"
+                                    : ""));
+    }
     report.counts["faces"] = faces_total;
     report.counts["triangulated_faces"] = faces_total - faces_untriangulated;
     report.counts["unique_shapes"] = static_cast<int64_t>(uniques.size());

@@ -87,10 +87,6 @@ namespace cad2sg::detail {
 /// The deferred healing's time and counts in the report (stage "heal", "healed_shapes").
 void note_healing(const HealedShapes& healed, ImportReport& report);
 
-/// True if an import with healing off should be redone with healing: some faces gave no
-/// triangles (and not because meshing timed out).
-[[nodiscard]] bool healing_would_help(const ImportReport& report);
-
 /// Turns the reader's entity checks and captured messages into report warnings with counts
 /// by kind ("syntax_errors", "unresolved_references", "reader_errors", "reader_warnings").
 /// `max_lines` warning lines are kept per kind; the counts are exact.

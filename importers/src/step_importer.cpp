@@ -169,28 +169,26 @@ public:
                              ImportReport& report) const override {
         try {
             if (opt.shape_healing >= 0) return read_checked(path, opt, report, opt.shape_healing);
-            // Auto: without healing (most of the transfer time on clean files); again with
-            // healing if that leaves faces without triangles.
-            ImportReport fast = report;
+            // Auto: light healing (deferred, on all cores). Full healing, reading the file
+            // again, only if that gives no geometry or fails. Faces it leaves bare are
+            // reported, not retried: on the corpus a full re-read never recovered one
+            // (trj6_b1: 289 of 292 faces triangulated light, 288 full; bug32314: 78 of 79
+            // both) and took three times as long.
+            ImportReport light = report;
             try {
-                Scene s = read_checked(path, opt, fast, 2);
-                if (!healing_would_help(fast)) {
-                    report = std::move(fast);
-                    return s;
-                }
+                Scene s = read_checked(path, opt, light, 2);
+                report = std::move(light);
+                return s;
             } catch (const NoGeometryError&) {
-                // Maybe full healing gives faces that tessellate: try once more below.
             } catch (const Standard_Failure&) {
-                // Likewise for an exception on the lightly healed shapes.
             }
-            spdlog::info("{}: {} face(s) untriangulated without shape healing; reading again "
-                         "with healing",
-                         path.string(),
-                         fast.counts["faces"] - fast.counts["triangulated_faces"]);
-            const double first_pass = fast.read_seconds + fast.tessellate_seconds +
-                                      fast.build_seconds;
+            spdlog::info("{}: no geometry with light shape healing; reading again with full "
+                         "healing",
+                         path.string());
+            const double first_pass = light.read_seconds + light.tessellate_seconds +
+                                      light.build_seconds;
             Scene healed = read_checked(path, opt, report, 1);
-            report.stage_seconds["unhealed_attempt"] = first_pass;
+            report.stage_seconds["light_healing_attempt"] = first_pass;
             ++report.counts["healing_retries"];
             return healed;
         } catch (const Standard_Failure& e) {
