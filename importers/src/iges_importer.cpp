@@ -19,6 +19,8 @@
 
 #include <chrono>
 #include <fstream>
+#include <memory>
+#include <optional>
 
 #include "cad2sg/graph/errors.h"
 #include "occt_xde_scene.h"
@@ -85,6 +87,7 @@ private:
         std::string unit_name;
         int unit_flag = 0;
         HealedShapes healed;
+        std::optional<BackgroundRelease> release;  // the reader, freed while meshing
         {
             OcctMessageCapture capture;
             IGESControl_Controller::Init();
@@ -92,7 +95,8 @@ private:
             // IGES keeps the full shape healing unless asked otherwise: its surfaces and trims
             // are often loose, and faces that fail to mesh cannot be told from hopeless ones.
             ShapeHealingGuard healing(opt.shape_healing != 0, opt.shape_healing == 2);
-            IGESCAFControl_Reader reader;
+            auto owned_reader = std::make_unique<IGESCAFControl_Reader>();
+            IGESCAFControl_Reader& reader = *owned_reader;
             reader.SetColorMode(true);
             reader.SetNameMode(true);
             reader.SetLayerMode(true);
@@ -115,9 +119,8 @@ private:
             }
             roots = reader.NbRootsForTransfer();
             transferred = transfer_roots(reader, doc, report);
-            add_reader_checks(reader.WS()->ModelCheckList(), capture.lines(), report);
-            healed = healing.heal_deferred(import_threads(opt));
-            note_healing(healed, report);
+            healed = heal_and_check(healing, reader.WS(), capture, opt, report);
+            release.emplace(std::move(owned_reader));
         }
         report.read_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 

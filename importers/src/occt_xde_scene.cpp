@@ -692,12 +692,37 @@ unsigned import_threads(const ImportOptions& opt) {
     return opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
 }
 
-void note_healing(const HealedShapes& healed, ImportReport& report) {
-    if (healed.recorded == 0) return;
-    report.stage_seconds["heal"] = healed.seconds;
-    report.counts["healed_shapes"] = static_cast<int64_t>(healed.changed);
-    spdlog::debug("light healing: {} of {} shapes changed, {} groups on {} threads, {:.3f} s",
-                  healed.changed, healed.recorded, healed.groups, healed.threads, healed.seconds);
+HealedShapes heal_and_check(ShapeHealingGuard& healing, const Handle(XSControl_WorkSession)& ws,
+                            const OcctMessageCapture& capture, const ImportOptions& opt,
+                            ImportReport& report) {
+    Interface_CheckIterator checks;
+    std::string check_failure;
+    std::thread checker([&] {
+        try {
+            checks = ws->ModelCheckList();
+        } catch (const Standard_Failure& e) {
+            check_failure = e.GetMessageString() ? e.GetMessageString() : "OpenCASCADE exception";
+        }
+    });
+    HealedShapes healed;
+    try {
+        healed = healing.heal_deferred(import_threads(opt));
+    } catch (...) {
+        checker.join();
+        throw;
+    }
+    checker.join();
+    if (!check_failure.empty())
+        report.warn(fmt::format("reader_errors: the model check failed: {}", check_failure));
+    add_reader_checks(checks, capture.lines(), report);
+    if (healed.recorded > 0) {
+        report.stage_seconds["heal"] = healed.seconds;
+        report.counts["healed_shapes"] = static_cast<int64_t>(healed.changed);
+        spdlog::debug("light healing: {} of {} shapes changed, {} groups on {} threads, {:.3f} s",
+                      healed.changed, healed.recorded, healed.groups, healed.threads,
+                      healed.seconds);
+    }
+    return healed;
 }
 
 void add_reader_checks(const Interface_CheckIterator& checks,

@@ -77,6 +77,10 @@ private:
 }  // namespace cad2sg::detail
 
 #include <Interface_CheckIterator.hxx>
+#include <XSControl_WorkSession.hxx>
+
+#include <memory>
+#include <thread>
 
 namespace cad2sg::detail {
 
@@ -84,8 +88,32 @@ namespace cad2sg::detail {
 /// parallel.
 [[nodiscard]] unsigned import_threads(const ImportOptions& opt);
 
-/// The deferred healing's time and counts in the report (stage "heal", "healed_shapes").
-void note_healing(const HealedShapes& healed, ImportReport& report);
+/// After the transfer: heals what it recorded (ShapeHealingGuard::heal_deferred, on
+/// import_threads(opt) threads) while another thread computes the work session's complete
+/// model check list (a pass over every entity: 20-100 ms on the corpus files); then adds the
+/// checks and the captured messages to `report` (add_reader_checks), and the healing's time
+/// and counts (stage "heal", "healed_shapes").
+[[nodiscard]] HealedShapes heal_and_check(ShapeHealingGuard& healing,
+                                          const Handle(XSControl_WorkSession)& ws,
+                                          const OcctMessageCapture& capture,
+                                          const ImportOptions& opt, ImportReport& report);
+
+/// Destroys an object on a thread of its own and joins it when this goes out of scope: a
+/// reader's model and transfer records take 20-30 ms to free, time the meshing can use.
+class BackgroundRelease {
+public:
+    template <class T>
+    explicit BackgroundRelease(std::unique_ptr<T> p)
+        : thread_([q = std::move(p)]() mutable { q.reset(); }) {}
+    ~BackgroundRelease() {
+        if (thread_.joinable()) thread_.join();
+    }
+    BackgroundRelease(const BackgroundRelease&) = delete;
+    BackgroundRelease& operator=(const BackgroundRelease&) = delete;
+
+private:
+    std::thread thread_;
+};
 
 /// Turns the reader's entity checks and captured messages into report warnings with counts
 /// by kind ("syntax_errors", "unresolved_references", "reader_errors", "reader_warnings").

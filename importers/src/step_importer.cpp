@@ -23,6 +23,8 @@
 #include <cctype>
 #include <chrono>
 #include <fstream>
+#include <memory>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -238,6 +240,7 @@ private:
         bool transferred = false;
         int roots = 0;
         HealedShapes healed;
+        std::optional<BackgroundRelease> release;  // the reader, freed while meshing
         {
             OcctMessageCapture capture;
             STEPControl_Controller::Init();
@@ -245,7 +248,8 @@ private:
             Interface_Static::SetCVal("xstep.cascade.unit", "MM");
             Interface_Static::SetCVal("read.step.codepage", code_page);
             ShapeHealingGuard healing(heal != 0, heal == 2);
-            STEPCAFControl_Reader reader;
+            auto owned_reader = std::make_unique<STEPCAFControl_Reader>();
+            STEPCAFControl_Reader& reader = *owned_reader;
             reader.SetColorMode(true);
             reader.SetNameMode(true);
             reader.SetLayerMode(true);
@@ -283,9 +287,8 @@ private:
             for (int i = 1; i <= lu.Length(); ++i) length_units.push_back(lu.Value(i).ToCString());
             roots = reader.NbRootsForTransfer();
             transferred = transfer_roots(reader, doc, report);
-            add_reader_checks(base.WS()->ModelCheckList(), capture.lines(), report);
-            healed = healing.heal_deferred(import_threads(opt));
-            note_healing(healed, report);
+            healed = heal_and_check(healing, base.WS(), capture, opt, report);
+            release.emplace(std::move(owned_reader));
         }
         report.read_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
