@@ -87,7 +87,7 @@ private:
         std::string unit_name;
         int unit_flag = 0;
         HealedShapes healed;
-        std::optional<BackgroundRelease> release;  // the reader, freed while meshing
+        std::optional<ReaderFinisher> finisher;  // checks and frees the reader while meshing
         {
             OcctMessageCapture capture;
             IGESControl_Controller::Init();
@@ -119,8 +119,8 @@ private:
             }
             roots = reader.NbRootsForTransfer();
             transferred = transfer_roots(reader, doc, report);
-            healed = heal_and_check(healing, reader.WS(), capture, opt, report);
-            release.emplace(std::move(owned_reader));
+            healed = heal_transferred(healing, opt, report);
+            finisher.emplace(std::move(owned_reader), reader.WS(), capture.lines());
         }
         report.read_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
@@ -152,7 +152,9 @@ private:
                                               : fmt::format("no geometry: none of its {} root "
                                                             "entities gave a shape",
                                                             roots));
-        return build_scene_from_xde(doc, units, file, opt, report, &healed);
+        Scene s = build_scene_from_xde(doc, units, file, opt, report, &healed);
+        finisher->add_checks(report);
+        return s;
     }
 
     static void check_text(const std::filesystem::path& path, const std::string& file) {

@@ -692,29 +692,9 @@ unsigned import_threads(const ImportOptions& opt) {
     return opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
 }
 
-HealedShapes heal_and_check(ShapeHealingGuard& healing, const Handle(XSControl_WorkSession)& ws,
-                            const OcctMessageCapture& capture, const ImportOptions& opt,
-                            ImportReport& report) {
-    Interface_CheckIterator checks;
-    std::string check_failure;
-    std::thread checker([&] {
-        try {
-            checks = ws->ModelCheckList();
-        } catch (const Standard_Failure& e) {
-            check_failure = e.GetMessageString() ? e.GetMessageString() : "OpenCASCADE exception";
-        }
-    });
-    HealedShapes healed;
-    try {
-        healed = healing.heal_deferred(import_threads(opt));
-    } catch (...) {
-        checker.join();
-        throw;
-    }
-    checker.join();
-    if (!check_failure.empty())
-        report.warn(fmt::format("reader_errors: the model check failed: {}", check_failure));
-    add_reader_checks(checks, capture.lines(), report);
+HealedShapes heal_transferred(ShapeHealingGuard& healing, const ImportOptions& opt,
+                              ImportReport& report) {
+    HealedShapes healed = healing.heal_deferred(import_threads(opt));
     if (healed.recorded > 0) {
         report.stage_seconds["heal"] = healed.seconds;
         report.counts["healed_shapes"] = static_cast<int64_t>(healed.changed);
@@ -723,6 +703,47 @@ HealedShapes heal_and_check(ShapeHealingGuard& healing, const Handle(XSControl_W
                       healed.seconds);
     }
     return healed;
+}
+
+void ReaderFinisher::start(std::function<void()> work) {
+    thread_ = std::thread([work = std::move(work)] {
+#ifdef __linux__
+        // Below the healing and meshing threads: it takes the CPU they leave.
+        (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), 10);
+#endif
+        work();
+    });
+}
+
+void ReaderFinisher::run_checks(const Handle(XSControl_WorkSession)& ws) {
+    ImportReport found;
+    try {
+        // The check list holds the model: turned into lines here, freed with the reader.
+        add_reader_checks(ws->ModelCheckList(), messages_, found);
+    } catch (const Standard_Failure& e) {
+        found.warn(fmt::format("reader_errors: the model check failed: {}",
+                               e.GetMessageString() ? e.GetMessageString() : "exception"));
+        ++found.counts["reader_errors"];
+    }
+    std::lock_guard<std::mutex> g(mutex_);
+    found_ = std::move(found);
+    checked_ = true;
+    cv_.notify_all();
+}
+
+void ReaderFinisher::add_checks(ImportReport& report) {
+    if (added_) return;
+    added_ = true;
+    std::unique_lock<std::mutex> lk(mutex_);
+    cv_.wait(lk, [&] { return checked_; });
+    // The reader's findings come first, as they happened first.
+    for (const auto& [k, v] : found_.counts) report.counts[k] += v;
+    report.warnings.insert(report.warnings.begin(), found_.warnings.begin(),
+                           found_.warnings.end());
+}
+
+ReaderFinisher::~ReaderFinisher() {
+    if (thread_.joinable()) thread_.join();
 }
 
 void add_reader_checks(const Interface_CheckIterator& checks,

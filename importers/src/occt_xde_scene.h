@@ -79,6 +79,8 @@ private:
 #include <Interface_CheckIterator.hxx>
 #include <XSControl_WorkSession.hxx>
 
+#include <condition_variable>
+#include <functional>
 #include <memory>
 #include <thread>
 
@@ -88,30 +90,46 @@ namespace cad2sg::detail {
 /// parallel.
 [[nodiscard]] unsigned import_threads(const ImportOptions& opt);
 
-/// After the transfer: heals what it recorded (ShapeHealingGuard::heal_deferred, on
-/// import_threads(opt) threads) while another thread computes the work session's complete
-/// model check list (a pass over every entity: 20-100 ms on the corpus files); then adds the
-/// checks and the captured messages to `report` (add_reader_checks), and the healing's time
-/// and counts (stage "heal", "healed_shapes").
-[[nodiscard]] HealedShapes heal_and_check(ShapeHealingGuard& healing,
-                                          const Handle(XSControl_WorkSession)& ws,
-                                          const OcctMessageCapture& capture,
-                                          const ImportOptions& opt, ImportReport& report);
+/// Heals what the transfer recorded (ShapeHealingGuard::heal_deferred on
+/// import_threads(opt) threads) and puts the healing's time and counts in `report` (stage
+/// "heal", "healed_shapes").
+[[nodiscard]] HealedShapes heal_transferred(ShapeHealingGuard& healing, const ImportOptions& opt,
+                                            ImportReport& report);
 
-/// Destroys an object on a thread of its own and joins it when this goes out of scope: a
-/// reader's model and transfer records take 20-30 ms to free, time the meshing can use.
-class BackgroundRelease {
+/// Finishes a reader off the critical path, on a thread of its own at low priority: computes
+/// the work session's complete model check list (a pass over every entity: 20-100 ms on the
+/// corpus files), then frees the reader (its model and transfer records: 20-30 ms), while
+/// the caller meshes. The caller only holds the document, which the reader does not touch.
+class ReaderFinisher {
 public:
-    template <class T>
-    explicit BackgroundRelease(std::unique_ptr<T> p)
-        : thread_([q = std::move(p)]() mutable { q.reset(); }) {}
-    ~BackgroundRelease() {
-        if (thread_.joinable()) thread_.join();
+    template <class Reader>
+    ReaderFinisher(std::unique_ptr<Reader> reader, Handle(XSControl_WorkSession) ws,
+                   std::vector<OcctMessageCapture::Line> messages)
+        : messages_(std::move(messages)) {
+        start([r = std::shared_ptr<Reader>(std::move(reader)), ws = std::move(ws), this]() mutable {
+            run_checks(ws);
+            ws.Nullify();
+            r.reset();
+        });
     }
-    BackgroundRelease(const BackgroundRelease&) = delete;
-    BackgroundRelease& operator=(const BackgroundRelease&) = delete;
+    ~ReaderFinisher();
+    ReaderFinisher(const ReaderFinisher&) = delete;
+    ReaderFinisher& operator=(const ReaderFinisher&) = delete;
+
+    /// Waits for the checks and adds them, with the messages captured during reading, to
+    /// `report` (add_reader_checks), before the warnings already there. Once.
+    void add_checks(ImportReport& report);
 
 private:
+    void start(std::function<void()> work);
+    void run_checks(const Handle(XSControl_WorkSession)& ws);
+
+    std::vector<OcctMessageCapture::Line> messages_;
+    ImportReport found_;  ///< the checks as warnings and counts
+    std::mutex mutex_;
+    std::condition_variable cv_;
+    bool checked_ = false;
+    bool added_ = false;
     std::thread thread_;
 };
 

@@ -240,7 +240,7 @@ private:
         bool transferred = false;
         int roots = 0;
         HealedShapes healed;
-        std::optional<BackgroundRelease> release;  // the reader, freed while meshing
+        std::optional<ReaderFinisher> finisher;  // checks and frees the reader while meshing
         {
             OcctMessageCapture capture;
             STEPControl_Controller::Init();
@@ -287,8 +287,8 @@ private:
             for (int i = 1; i <= lu.Length(); ++i) length_units.push_back(lu.Value(i).ToCString());
             roots = reader.NbRootsForTransfer();
             transferred = transfer_roots(reader, doc, report);
-            healed = heal_and_check(healing, base.WS(), capture, opt, report);
-            release.emplace(std::move(owned_reader));
+            healed = heal_transferred(healing, opt, report);
+            finisher.emplace(std::move(owned_reader), base.WS(), capture.lines());
         }
         report.read_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
@@ -323,6 +323,7 @@ private:
                 if (Ap242Tessellated::contains_tessellation(path))
                     if (const int64_t n = Ap242Tessellated::count_items(path); n > 0)
                         s.notes["tessellated_items_skipped"] = n;
+                finisher->add_checks(report);
                 return s;
             } catch (const NoGeometryError&) {
                 if (!Ap242Tessellated::contains_tessellation(path)) throw;
@@ -333,6 +334,7 @@ private:
             const auto tt = Clock::now();
             Scene s = Ap242Tessellated::read(path, report.unit_to_metre, report);
             report.build_seconds = std::chrono::duration<double>(Clock::now() - tt).count();
+            finisher->add_checks(report);
             return s;
         }
         throw NoGeometryError(file, roots == 0 ? "no geometry: no shape representation in the file"
