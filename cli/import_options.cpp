@@ -26,8 +26,9 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
                    "between CP1251 and CP1252), UTF8, CP1250..CP1258, iso8859-1..9, SJIS, GB, ...")
         ->default_val("auto");
     cmd.add_option("--shape-healing", opt.shape_healing,
-                   "STEP/IGES shape healing: -1 auto (light, redone in full if faces fail to "
-                   "mesh), 0 off, 1 full, 2 light")
+                   "STEP/IGES shape healing: -1 auto (STEP: light, on all cores, redone in full "
+                   "only if it gives no geometry; IGES: full), 0 off, 1 full (OpenCASCADE's, in "
+                   "the transfer), 2 light")
         ->default_val(-1)
         ->check(CLI::Range(-1, 2));
     cmd.add_option("--mesh-algo", opt.mesh_algo,

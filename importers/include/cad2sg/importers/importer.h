@@ -35,8 +35,9 @@ struct ImportOptions {
     /// read.step.codepage name ("UTF8", "CP1251", "CP1252", "iso8859-5", ...).
     std::string step_codepage;
     /// Shape healing (ShapeFix after transfer): -1 auto (STEP: light, i.e. without the costly
-    /// self-intersection and small-geometry repairs, read again with full healing when faces
-    /// fail to triangulate; IGES: full), 0 off, 1 full, 2 light.
+    /// self-intersection and small-geometry repairs, run after the transfer on all cores and
+    /// read again with full healing only if it gives no geometry; IGES: full), 0 off, 1 full
+    /// (OpenCASCADE's own, inside the transfer), 2 light.
     int shape_healing = -1;
     /// STEP/IGES: the 2D Delaunay algorithm of BRepMesh. "delabella" (default) is
     /// OpenCASCADE 7.6's faster one (half the meshing time on as1_motor.step); the faces it
