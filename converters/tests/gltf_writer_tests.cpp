@@ -149,7 +149,9 @@ TEST(GltfWriter, FarPartKeepsDoubleTranslationAndBigMeshUses16BitRuns) {
     for (const auto& m : j["meshes"]) {
         // The 300 x 300 grid (90,000 vertices) is cut into runs of at most 65,535
         // vertices, each with 16-bit indices and its own window of the vertex views.
-        if (m.value("name", "") == "big_grid") EXPECT_GE(m["primitives"].size(), 2u);
+        if (m.value("name", "") == "big_grid") {
+            EXPECT_GE(m["primitives"].size(), 2u);
+        }
         for (const auto& p : m["primitives"]) {
             const auto& idx = j["accessors"][p["indices"].get<int>()];
             EXPECT_EQ(idx["componentType"].get<int>(), 5123);
@@ -271,10 +273,11 @@ TEST_P(GltfRoundTrip, AssemblyKeepsNodesSharingBoundsAndMaterials) {
                 const auto& pos = j["accessors"][p["attributes"]["POSITION"].get<int>()];
                 EXPECT_EQ(pos["componentType"].get<int>(), 5122);  // SHORT
                 EXPECT_TRUE(pos["normalized"].get<bool>());
-                if (p["attributes"].contains("NORMAL"))
+                if (p["attributes"].contains("NORMAL")) {
                     EXPECT_EQ(j["accessors"][p["attributes"]["NORMAL"].get<int>()]["componentType"]
                                   .get<int>(),
                               5120);  // BYTE
+                }
             }
     }
     const Scene b = read_back(out);

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <exception>
 #include <mutex>
 #include <numeric>
 #include <thread>
@@ -195,11 +196,19 @@ HealedShapes ShapeHealingGuard::heal_deferred(unsigned threads) {
     };
     std::vector<Healed> healed(rec.size());
     std::atomic<size_t> next{0};
+    std::mutex failure_mutex;
+    std::exception_ptr failure;  // the first exception of a worker, rethrown here
     auto work = [&] {
-        for (size_t k; (k = next.fetch_add(1)) < order.size();)
-            for (size_t i : groups[order[k]])
-                healed[i].result = light_heal(rec[i].shape, rec[i].precision,
-                                              rec[i].max_tolerance, healed[i].faces);
+        try {
+            for (size_t k; (k = next.fetch_add(1)) < order.size();)
+                for (size_t i : groups[order[k]])
+                    healed[i].result = light_heal(rec[i].shape, rec[i].precision,
+                                                  rec[i].max_tolerance, healed[i].faces);
+        } catch (...) {
+            next = order.size();  // the others stop after their current group
+            std::lock_guard<std::mutex> g(failure_mutex);
+            if (!failure) failure = std::current_exception();
+        }
     };
     out.groups = groups.size();
     out.threads = static_cast<unsigned>(
@@ -208,6 +217,7 @@ HealedShapes ShapeHealingGuard::heal_deferred(unsigned threads) {
     for (unsigned t = 1; t < out.threads; ++t) pool.emplace_back(work);
     work();
     for (auto& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
 
     for (size_t i = 0; i < rec.size(); ++i) {
         const TopoDS_Shape& result = healed[i].result;

@@ -708,7 +708,7 @@ HealedShapes heal_transferred(ShapeHealingGuard& healing, const ImportOptions& o
 void ReaderFinisher::start(std::function<void()> work) {
     thread_ = std::thread([work = std::move(work)] {
 #ifdef __linux__
-        // Below the healing and meshing threads: it takes the CPU they leave.
+        // Below the meshing threads: it takes the CPU they leave.
         (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), 10);
 #endif
         work();
@@ -723,6 +723,12 @@ void ReaderFinisher::run_checks(const Handle(XSControl_WorkSession)& ws) {
     } catch (const Standard_Failure& e) {
         found.warn(fmt::format("reader_errors: the model check failed: {}",
                                e.GetMessageString() ? e.GetMessageString() : "exception"));
+        ++found.counts["reader_errors"];
+    } catch (const std::exception& e) {
+        found.warn(fmt::format("reader_errors: the model check failed: {}", e.what()));
+        ++found.counts["reader_errors"];
+    } catch (...) {
+        found.warn("reader_errors: the model check failed");
         ++found.counts["reader_errors"];
     }
     std::lock_guard<std::mutex> g(mutex_);
