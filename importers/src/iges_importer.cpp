@@ -81,7 +81,8 @@ private:
         check_text(path, file);
 
         const auto t0 = Clock::now();
-        Handle(TDocStd_Document) doc = new_xcaf_document();
+        const XcafDocument xcaf;
+        const Handle(TDocStd_Document)& doc = xcaf.handle();
         bool transferred = false;
         int roots = 0;
         std::string unit_name;

@@ -641,13 +641,26 @@ struct WalkItem {
 
 }  // namespace
 
-Handle(TDocStd_Document) new_xcaf_document() {
+namespace {
+std::mutex& xcaf_application_mutex() {
     static std::mutex m;
-    std::lock_guard<std::mutex> g(m);
-    Handle(XCAFApp_Application) app = XCAFApp_Application::GetApplication();
-    Handle(TDocStd_Document) doc;
-    app->NewDocument("MDTV-XCAF", doc);
-    return doc;
+    return m;
+}
+}  // namespace
+
+XcafDocument::XcafDocument() {
+    std::lock_guard<std::mutex> g(xcaf_application_mutex());
+    XCAFApp_Application::GetApplication()->NewDocument("MDTV-XCAF", doc_);
+}
+
+XcafDocument::~XcafDocument() {
+    if (doc_.IsNull()) return;
+    std::lock_guard<std::mutex> g(xcaf_application_mutex());
+    try {
+        XCAFApp_Application::GetApplication()->Close(doc_);
+    } catch (const Standard_Failure&) {
+        // Closing an unsaved document does not fail; nothing to do if it does.
+    }
 }
 
 OcctMessageCapture::OcctMessageCapture() : lock_(reader_mutex()) {

@@ -44,8 +44,20 @@ public:
                                          ImportReport& report,
                                          const HealedShapes* healed = nullptr);
 
-/// A new, empty XCAF document (thread-safe).
-[[nodiscard]] Handle(TDocStd_Document) new_xcaf_document();
+/// A new, empty XCAF document (thread-safe), closed when this goes out of scope: the
+/// application session keeps every document it made alive until it is closed (a batch
+/// grew by 13 MB per trj4_pm2 file).
+class XcafDocument {
+public:
+    XcafDocument();
+    ~XcafDocument();
+    XcafDocument(const XcafDocument&) = delete;
+    XcafDocument& operator=(const XcafDocument&) = delete;
+    [[nodiscard]] const Handle(TDocStd_Document)& handle() const { return doc_; }
+
+private:
+    Handle(TDocStd_Document) doc_;
+};
 
 /// Captures what OpenCASCADE's readers send to the default messenger while it lives, and
 /// silences the stock printers (which write to stdout and would break `info --json`).
@@ -145,7 +157,7 @@ void add_reader_checks(const Interface_CheckIterator& checks,
 /// a counted "reader_errors" warning (what was transferred before it is kept). Returns
 /// whether the reader reported a successful transfer.
 template <class XdeReader>
-bool transfer_roots(XdeReader& reader, Handle(TDocStd_Document)& doc, ImportReport& report) {
+bool transfer_roots(XdeReader& reader, Handle(TDocStd_Document) doc, ImportReport& report) {
     const auto t0 = std::chrono::steady_clock::now();
     try {
         const bool ok = reader.Transfer(doc);

@@ -234,7 +234,8 @@ private:
                              file, code_page);
         }
         report.stage_seconds["codepage"] = std::chrono::duration<double>(Clock::now() - t0).count();
-        Handle(TDocStd_Document) doc = new_xcaf_document();
+        const XcafDocument xcaf;
+        const Handle(TDocStd_Document)& doc = xcaf.handle();
         XdeUnits units;
         std::vector<std::string> length_units;
         bool transferred = false;

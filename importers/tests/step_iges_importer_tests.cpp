@@ -399,3 +399,34 @@ TEST(StepImporter, SmoothSeamsShareVerticesSharpEdgesDoNot) {
     ASSERT_EQ(s.meshes.size(), 1u);
     EXPECT_EQ(s.meshes[0].vertex_count(), 24u);
 }
+
+// The XCAF application keeps every document it makes alive until it is closed: an import
+// must close its own (a batch of 12 trj4_pm2 files peaked at 252 MB instead of 134 MB).
+TEST(StepImporter, ImportsCloseTheirDocuments) {
+    const fs::path step = step_box_named("close.step", "box");
+    auto doc = new_doc();
+    XCAFDoc_DocumentTool::ShapeTool(doc->Main())
+        ->AddShape(BRepPrimAPI_MakeBox(1, 2, 3).Shape(), false);
+    const fs::path iges = temp_file("close.igs");
+    IGESControl_Controller::Init();
+    IGESCAFControl_Writer w;
+    ASSERT_TRUE(w.Transfer(doc));
+    ASSERT_TRUE(w.Write(iges.string().c_str()));
+    const Handle(XCAFApp_Application) app = XCAFApp_Application::GetApplication();
+    const int before = app->NbDocuments();
+    for (int i = 0; i < 3; ++i) {
+        ImportReport rep;
+        EXPECT_EQ(geometry_nodes(import(step, rep)).size(), 1u);
+        ImportReport rep2;
+        EXPECT_EQ(geometry_nodes(import(iges, rep2)).size(), 1u);
+    }
+    // Also when the import fails after the document was made (no geometry).
+    const fs::path empty = temp_file("close_empty.step");
+    {
+        std::ofstream(empty) << "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n"
+                                "FILE_NAME('','',(''),(''),'','','');\nFILE_SCHEMA(('AUTOMOTIVE_"
+                                "DESIGN'));\nENDSEC;\nDATA;\nENDSEC;\nEND-ISO-10303-21;\n";
+    }
+    EXPECT_NE(error_of(empty), "(no error)");
+    EXPECT_EQ(app->NbDocuments(), before);
+}
