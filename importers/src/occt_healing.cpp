@@ -232,34 +232,71 @@ HealedShapes ShapeHealingGuard::heal_deferred(unsigned threads) {
 
 TopoDS_Shape HealedShapes::apply(const TopoDS_Shape& s) const {
     if (s.IsNull() || items_.empty()) return s;
-    if (auto it = items_.find(s.TShape().get()); it != items_.end()) {
-        // The result relative to the original's location and orientation, then placed and
-        // oriented as `s`.
+    // A recorded shape: its result relative to the original's location and orientation,
+    // then placed and oriented as the use.
+    auto replaced = [&](const TopoDS_Shape& use, TopoDS_Shape& out) {
+        auto it = items_.find(use.TShape().get());
+        if (it == items_.end()) return false;
         const Item& item = it->second;
-        TopoDS_Shape r = item.result.Located(item.result.Location() *
-                                             item.original.Location().Inverted());
-        r.Move(s.Location());
-        if (s.Orientation() != item.original.Orientation()) r.Reverse();
-        return r;
+        out = item.result.Located(item.result.Location() * item.original.Location().Inverted());
+        out.Move(use.Location());
+        if (use.Orientation() != item.original.Orientation()) out.Reverse();
+        return true;
+    };
+    auto is_container = [](const TopoDS_Shape& x) {
+        return x.ShapeType() == TopAbs_COMPOUND || x.ShapeType() == TopAbs_COMPSOLID;
+    };
+    TopoDS_Shape result;
+    if (replaced(s, result)) return result;
+    if (!is_container(s)) return s;
+    // Compounds of recorded shapes (a part with several representation items), rebuilt
+    // bottom-up with an explicit stack (no recursion, however deep the file nests them).
+    struct Frame {
+        TopoDS_Shape shape;
+        std::vector<TopoDS_Shape> children;  // the originals (relative placement)
+        std::vector<TopoDS_Shape> done;      // their replacements so far
+        bool changed = false;
+    };
+    auto open = [](const TopoDS_Shape& x) {
+        Frame f;
+        f.shape = x;
+        for (TopoDS_Iterator it(x, false, false); it.More(); it.Next())
+            f.children.push_back(it.Value());
+        return f;
+    };
+    std::vector<Frame> stack;
+    stack.push_back(open(s));
+    for (;;) {
+        Frame& top = stack.back();
+        if (top.done.size() < top.children.size()) {
+            const TopoDS_Shape& child = top.children[top.done.size()];
+            TopoDS_Shape r;
+            if (replaced(child, r)) {
+                top.done.push_back(r);
+                top.changed = true;
+            } else if (is_container(child)) {
+                stack.push_back(open(child));
+            } else {
+                top.done.push_back(child);
+            }
+            continue;
+        }
+        TopoDS_Shape built = top.shape;
+        if (top.changed) {
+            built = top.shape.EmptyCopied();
+            built.Orientation(TopAbs_FORWARD);
+            built.Location(TopLoc_Location());
+            BRep_Builder b;
+            for (const auto& ch : top.done) b.Add(built, ch);
+            built.Orientation(top.shape.Orientation());
+            built.Location(top.shape.Location());
+        }
+        const bool changed = top.changed;
+        stack.pop_back();
+        if (stack.empty()) return built;
+        stack.back().done.push_back(built);
+        stack.back().changed = stack.back().changed || changed;
     }
-    if (s.ShapeType() != TopAbs_COMPOUND && s.ShapeType() != TopAbs_COMPSOLID) return s;
-    // A compound of recorded shapes (a part with several representation items). Compounds
-    // nest a few levels at most; the depth is bounded by the file's own nesting.
-    bool changed = false;
-    std::vector<TopoDS_Shape> children;
-    for (TopoDS_Iterator it(s, false, false); it.More(); it.Next()) {
-        children.push_back(apply(it.Value()));
-        changed = changed || !children.back().IsEqual(it.Value());
-    }
-    if (!changed) return s;
-    TopoDS_Shape c = s.EmptyCopied();
-    c.Orientation(TopAbs_FORWARD);
-    c.Location(TopLoc_Location());
-    BRep_Builder b;
-    for (const auto& ch : children) b.Add(c, ch);
-    c.Orientation(s.Orientation());
-    c.Location(s.Location());
-    return c;
 }
 
 void HealedShapes::for_each_face(const TopoDS_Shape& original,

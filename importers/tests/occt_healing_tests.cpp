@@ -119,6 +119,46 @@ TEST(DeferredHealing, HealsAfterTheTransferInParallelAndMapsLocatedUses) {
     EXPECT_TRUE(healed.apply(other).IsEqual(other));
 }
 
+TEST(DeferredHealing, NestedCompoundsAreRebuiltAtAnyDepth) {
+    const TopoDS_Shape box = inside_out_box(0.0);
+    const TopoDS_Shape other = inside_out_box(5.0);  // never handed over
+    HealedShapes healed;
+    {
+        ShapeHealingGuard guard(true, true);
+        hand_over(box);
+        healed = guard.heal_deferred(1);
+    }
+    ASSERT_EQ(healed.changed, 1u);
+    // compound(other, compound(compound(... compound(box moved) ...))), 5,000 levels.
+    BRep_Builder b;
+    TopoDS_Shape inner = box.Moved(translation(2.0));
+    for (int level = 0; level < 5000; ++level) {
+        TopoDS_Compound c;
+        b.MakeCompound(c);
+        b.Add(c, inner);
+        inner = c;
+    }
+    TopoDS_Compound top;
+    b.MakeCompound(top);
+    b.Add(top, other);
+    b.Add(top, inner);
+    const TopoDS_Shape h = healed.apply(top);
+    ASSERT_FALSE(h.IsSame(top));
+    TopoDS_Iterator it(h);
+    EXPECT_TRUE(it.Value().IsSame(other));  // unchanged children are kept as they are
+    it.Next();
+    TopoDS_Shape s = it.Value();
+    int depth = 0;
+    while (s.ShapeType() == TopAbs_COMPOUND) {
+        s = TopoDS_Iterator(s).Value();
+        ++depth;
+    }
+    EXPECT_EQ(depth, 5000);
+    EXPECT_FALSE(s.IsSame(box));
+    EXPECT_EQ(shell_orientation(s), 1);
+    EXPECT_NEAR(s.Location().Transformation().TranslationPart().X(), 2.0, 1e-12);
+}
+
 TEST(DeferredHealing, ShapesSharingAVertexAreOneGroup) {
     // Two solids made from one box's shell (shared faces, edges, vertices) and one apart.
     const TopoDS_Shape a = inside_out_box(0.0);
