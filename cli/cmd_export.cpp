@@ -1,9 +1,16 @@
 // The main job: `cad2sg FILE [-o OUT]` converts a CAD file to glTF 2.0; `cad2sg FILE...`
-// converts several, one after the other.
+// converts several (--jobs at once), reported in order.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <thread>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -22,8 +29,17 @@ struct MainArgs {
     std::vector<std::string> files;
     std::string out;
     std::string json;
+    unsigned jobs = 2;
     ImportOptions opt;
     GltfWriteOptions gltf;
+};
+
+/// One converted file: its JSON report, its human summary and its import warnings (printed
+/// by the caller, in file order).
+struct Converted {
+    nlohmann::json json;
+    std::string summary;
+    std::vector<std::string> warnings;
 };
 
 std::string human_bytes(size_t b) {
@@ -32,16 +48,17 @@ std::string human_bytes(size_t b) {
     return fmt::format("{} B", b);
 }
 
-/// Converts `file` to `out`, prints its summary to `human` and returns its JSON report
-/// (`batch`: the caller has printed the file's name already). Throws InputError / OutputError.
-nlohmann::json convert_one(const MainArgs& a, const std::string& file,
-                           const std::filesystem::path& out, std::FILE* human, bool batch = false) {
+/// Converts `file` to `out` (`progress` on stderr while it runs). `batch`: the summary
+/// leaves out the input's name (the caller prints it first). Throws InputError / OutputError.
+Converted convert_one(const MainArgs& a, const std::string& file, const std::filesystem::path& out,
+                      bool batch, bool progress) {
     ImportOptions opt = a.opt;
-    opt.progress = make_progress(true);
+    opt.progress = make_progress(progress);
     const auto t0 = std::chrono::steady_clock::now();
     ImportReport rep;
     Scene s = import_file(file, opt, rep);
-    log_import_warnings(rep);
+    Converted c;
+    c.warnings = import_warning_lines(rep);
     const SceneStats st = compute_stats(s);
     if (st.parts == 0 || st.triangles == 0)
         throw InputError(file, "no geometry to write (0 triangulated parts)");
@@ -52,23 +69,24 @@ nlohmann::json convert_one(const MainArgs& a, const std::string& file,
     const GltfWriteReport w = write_gltf(s, out, a.gltf);
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
+    std::string& h = c.summary;
     if (batch)
-        fmt::print(human, "  -> {}\n", out.string());
+        h += fmt::format("  -> {}\n", out.string());
     else
-        fmt::print(human, "{} -> {}\n", file, out.string());
-    fmt::print(human, "  {} parts ({} instanced), {} unique meshes, {} materials, {} triangles\n",
-               st.parts, st.instanced_parts, st.meshes, st.materials, st.triangles);
-    fmt::print(human, "  output {}{}; read {:.2f} s, tessellate {:.2f} s, write {:.2f} s, total {:.2f} s\n",
-               human_bytes(w.bytes),
-               a.gltf.draco ? " (Draco)" : a.gltf.quantize ? " (quantized)" : "", rep.read_seconds,
-               rep.tessellate_seconds, w.seconds, total);
+        h += fmt::format("{} -> {}\n", file, out.string());
+    h += fmt::format("  {} parts ({} instanced), {} unique meshes, {} materials, {} triangles\n",
+                     st.parts, st.instanced_parts, st.meshes, st.materials, st.triangles);
+    h += fmt::format(
+        "  output {}{}; read {:.2f} s, tessellate {:.2f} s, write {:.2f} s, total {:.2f} s\n",
+        human_bytes(w.bytes), a.gltf.draco ? " (Draco)" : a.gltf.quantize ? " (quantized)" : "",
+        rep.read_seconds, rep.tessellate_seconds, w.seconds, total);
     if (rep.deviation_samples > 0)
-        fmt::print(human, "  tessellation deviation: {}\n", deviation_summary(rep));
-    if (a.gltf.quantize)
-        fmt::print(human, "  quantization error: {}\n", quantize_summary(w));
-    if (!rep.warnings.empty()) fmt::print(human, "  {} warning(s)\n", rep.warnings.size());
+        h += fmt::format("  tessellation deviation: {}\n", deviation_summary(rep));
+    if (a.gltf.quantize) h += fmt::format("  quantization error: {}\n", quantize_summary(w));
+    if (!rep.warnings.empty()) h += fmt::format("  {} warning(s)\n", rep.warnings.size());
 
-    nlohmann::json j = stats_json(st);
+    nlohmann::json& j = c.json;
+    j = stats_json(st);
     j["input"] = file;
     j["output"] = out.string();
     j["output_bytes"] = w.bytes;
@@ -85,7 +103,88 @@ nlohmann::json convert_one(const MainArgs& a, const std::string& file,
     if (a.gltf.quantize)
         j["quantize_error"] = {{"max_m", w.quantize_max_error},
                                {"max_normal_deg", w.quantize_max_normal_deg}};
-    return j;
+    return c;
+}
+
+/// A batch file's outcome: converted, failed with an input/output error (exit 2/3), or a
+/// failure that ends the batch (a usage or internal error, rethrown by the caller).
+struct BatchSlot {
+    bool started = false;
+    bool done = false;
+    std::optional<Converted> converted;
+    std::string error;
+    int exit_code = 0;
+    std::exception_ptr fatal;
+};
+
+/// Converts `files` on `jobs` threads, each file whole on one thread, and calls `report(k,
+/// slot)` on this thread for every file in order as soon as it and all before it are done
+/// (`started(k)` once file k is under way, in order too). OpenCASCADE's readers take turns
+/// (a process-wide lock), so with two jobs one file is read while the other is meshed and
+/// written. After a fatal failure no new file starts; the failure is rethrown once the
+/// files before it are reported.
+void convert_batch(const MainArgs& a, const std::vector<std::filesystem::path>& outs,
+                   unsigned jobs, const std::function<void(size_t)>& started,
+                   const std::function<void(size_t, BatchSlot&)>& report) {
+    const size_t n = a.files.size();
+    std::vector<BatchSlot> slots(n);
+    std::mutex m;
+    std::condition_variable cv;
+    size_t next = 0;
+    bool stop = false;
+    auto worker = [&] {
+        for (;;) {
+            size_t k;
+            {
+                std::lock_guard<std::mutex> g(m);
+                if (stop || next >= n) return;
+                k = next++;
+                slots[k].started = true;
+            }
+            cv.notify_all();
+            BatchSlot r;
+            r.started = true;
+            try {
+                r.converted = convert_one(a, a.files[k], outs[k], true, jobs == 1);
+            } catch (const UsageError&) {
+                r.fatal = std::current_exception();
+            } catch (const OutputError& e) {
+                r.error = e.what();
+                r.exit_code = 3;
+            } catch (const Error& e) {
+                r.error = e.what();
+                r.exit_code = 2;
+            } catch (...) {
+                r.fatal = std::current_exception();
+            }
+            std::lock_guard<std::mutex> g(m);
+            if (r.fatal) stop = true;
+            r.done = true;
+            slots[k] = std::move(r);
+            cv.notify_all();
+        }
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < jobs; ++t) pool.emplace_back(worker);
+    std::exception_ptr fatal;
+    for (size_t k = 0; k < n && !fatal; ++k) {
+        std::unique_lock<std::mutex> lk(m);
+        cv.wait(lk, [&] { return slots[k].started || stop; });
+        if (!slots[k].started) break;  // stopped before this file began
+        lk.unlock();
+        started(k);
+        lk.lock();
+        cv.wait(lk, [&] { return slots[k].done; });
+        BatchSlot slot = std::move(slots[k]);
+        lk.unlock();
+        if (slot.fatal) {
+            fatal = slot.fatal;
+            break;
+        }
+        report(k, slot);
+    }
+    for (auto& t : pool) t.join();
+    if (fatal) std::rethrow_exception(fatal);
 }
 
 /// Where each input goes: beside it with .glb, or into the directory `out_dir`. Throws
@@ -121,14 +220,21 @@ std::function<int()> setup_main_job(CLI::App& app) {
     auto a = std::make_shared<MainArgs>();
     app.add_option("FILE", a->files,
                    "Input file(s) (STEP, IGES, OBJ, glTF): converted to glTF. Several files are "
-                   "converted one after the other, each beside its input or into the directory "
-                   "-o names; a file that fails is reported and the others go on");
+                   "converted --jobs at a time and reported in order, each beside its input or "
+                   "into the directory -o names; a file that fails is reported and the others "
+                   "go on");
     app.add_option("-o,--output", a->out,
                    "Output .glb or .gltf (default: FILE with .glb, beside it); with several "
                    "files, a directory");
     app.add_option("--json", a->json,
                    "Write the summary as JSON to this file ('-' for stdout); with several files, "
                    "{\"files\": [...]}");
+    app.add_option("--jobs", a->jobs,
+                   "With several files: how many are converted at once (one is read while "
+                   "another is meshed and written; memory grows with it); 1 = one after the "
+                   "other")
+        ->default_val(2)
+        ->check(CLI::Range(1, 64));
     add_draco_options(app, a->gltf, "Compress meshes with KHR_draco_mesh_compression");
     add_import_options(app, a->opt);
 
@@ -146,35 +252,46 @@ std::function<int()> setup_main_job(CLI::App& app) {
             if (out.empty()) out = std::filesystem::path(file).replace_extension(".glb");
             if (std::filesystem::weakly_canonical(out) == std::filesystem::weakly_canonical(file))
                 throw UsageError("output " + out.string() + " would overwrite the input");
-            const nlohmann::json j = convert_one(*a, file, out, human);
-            if (!a->json.empty()) write_json(a->json, j);
+            const Converted c = convert_one(*a, file, out, false, true);
+            for (const auto& w : c.warnings) spdlog::warn("{}", w);
+            std::fputs(c.summary.c_str(), human);
+            if (!a->json.empty()) write_json(a->json, c.json);
             return 0;
         }
 
-        // Batch: every file, in order; failures are reported and counted, not fatal.
+        // Batch: every file, reported in order; failures are reported and counted, not fatal.
         const auto outs = batch_outputs(a->files, a->out);
         const auto t0 = std::chrono::steady_clock::now();
+        const size_t n = a->files.size();
         nlohmann::json results = nlohmann::json::array();
         size_t failed = 0;
         int code = 0;
-        for (size_t k = 0; k < a->files.size(); ++k) {
-            const std::string& file = a->files[k];
-            fmt::print(human, "[{}/{}] {}\n", k + 1, a->files.size(), file);
+        const unsigned jobs = static_cast<unsigned>(std::clamp<size_t>(a->jobs, 1, n));
+        auto header = [&](size_t k) {
+            fmt::print(human, "[{}/{}] {}\n", k + 1, n, a->files[k]);
             std::fflush(human);
-            try {
-                results.push_back(convert_one(*a, file, outs[k], human, true));
-            } catch (const Error& e) {
-                // A bad input (exit 2) or an output that cannot be written (3) fails this
-                // file only; a usage error ends the batch.
-                if (dynamic_cast<const UsageError*>(&e)) throw;
-                const int c = dynamic_cast<const OutputError*>(&e) ? 3 : 2;
+        };
+        convert_batch(
+            *a, outs, jobs,
+            [&](size_t k) {
+                if (jobs == 1) header(k);  // one at a time: the name while it converts
+            },
+            [&](size_t k, BatchSlot& slot) {
+                if (jobs > 1) header(k);
+                if (slot.converted) {
+                    std::fflush(human);
+                    for (const auto& w : slot.converted->warnings) spdlog::warn("{}", w);
+                    std::fputs(slot.converted->summary.c_str(), human);
+                    results.push_back(std::move(slot.converted->json));
+                    return;
+                }
                 std::fflush(human);
-                spdlog::error("{}", e.what());
-                results.push_back({{"input", file}, {"error", e.what()}, {"exit_code", c}});
+                spdlog::error("{}", slot.error);
+                results.push_back(
+                    {{"input", a->files[k]}, {"error", slot.error}, {"exit_code", slot.exit_code}});
                 ++failed;
-                code = code ? code : c;
-            }
-        }
+                code = code ? code : slot.exit_code;
+            });
         const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         fmt::print(human, "converted {} of {} files{} in {:.2f} s\n", a->files.size() - failed,
                    a->files.size(), failed ? fmt::format(" ({} failed)", failed) : "", total);

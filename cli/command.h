@@ -54,6 +54,8 @@ void finish_import_options(ImportOptions& opt, const CLI::App& cmd);
 void add_draco_options(CLI::App& cmd, GltfWriteOptions& gltf, const std::string& draco_help);
 /// Logs an import's warnings (grouped) at warning level.
 void log_import_warnings(const ImportReport& r);
+/// The lines log_import_warnings logs: the first 10 warnings and "... and N more".
+std::vector<std::string> import_warning_lines(const ImportReport& r);
 nlohmann::json import_report_json(const ImportReport& r);
 /// "max X m, rms Y m from the B-rep (N points)" for --measure-deviation; "" if not measured.
 std::string deviation_summary(const ImportReport& r);

@@ -69,11 +69,17 @@ void add_draco_options(CLI::App& cmd, GltfWriteOptions& gltf, const std::string&
         ->excludes("--draco");
 }
 
-void log_import_warnings(const ImportReport& r) {
+std::vector<std::string> import_warning_lines(const ImportReport& r) {
     const size_t shown = std::min<size_t>(r.warnings.size(), 10);
-    for (size_t i = 0; i < shown; ++i) spdlog::warn("{}", r.warnings[i]);
+    std::vector<std::string> lines(r.warnings.begin(),
+                                   r.warnings.begin() + static_cast<std::ptrdiff_t>(shown));
     if (r.warnings.size() > shown)
-        spdlog::warn("... and {} more warning(s)", r.warnings.size() - shown);
+        lines.push_back(fmt::format("... and {} more warning(s)", r.warnings.size() - shown));
+    return lines;
+}
+
+void log_import_warnings(const ImportReport& r) {
+    for (const auto& line : import_warning_lines(r)) spdlog::warn("{}", line);
 }
 
 std::string deviation_summary(const ImportReport& r) {

@@ -353,6 +353,26 @@ def check_batch(cad2sg, corpus, out_dir):
     if r["files"][0].get("parts") != 18 or r["files"][2].get("parts") != 1:
         fail("report entries of the good files lack their counts")
     print(f"ok batch: 2 of 3 converted, the bad one reported ({secs:.1f} s)")
+    # Two at once (the default, --jobs 2) and one after the other give the same files, the
+    # same report order and the same lines.
+    dest1 = os.path.join(out_dir, "glb1")
+    report1 = os.path.join(out_dir, "batch1.json")
+    p1, secs1 = run([cad2sg, good[0], bad, good[1], "-o", dest1, "--json", report1, "--jobs", "1"])
+    if p1.returncode != 2:
+        fail(f"--jobs 1: expected exit 2, got {p1.returncode}")
+    for name in written:
+        if open(os.path.join(dest, name), "rb").read() != open(os.path.join(dest1, name), "rb").read():
+            fail(f"{name}: --jobs 2 and --jobs 1 wrote different bytes")
+    r1 = json.load(open(report1))
+    if [f["input"] for f in r1["files"]] != [f["input"] for f in r["files"]]:
+        fail("--jobs 1 and --jobs 2 list the files in different orders")
+    strip = lambda text: [l for l in text.splitlines() if "->" not in l and " s" not in l]
+    if strip(p1.stdout) != strip(p.stdout):
+        fail(f"--jobs 1 and --jobs 2 print different summaries:\n{p1.stdout}\n---\n{p.stdout}")
+    order = [l for l in p.stdout.splitlines() if l.startswith("[")]
+    if [l.split("] ")[1] for l in order] != [good[0], bad, good[1]]:
+        fail(f"files not reported in order: {order}")
+    print(f"ok batch --jobs 1 = --jobs 2: same bytes, order and lines ({secs1:.1f} s one at a time)")
     for args, what in (([good[0], good[1], "-o", report], "-o naming a file"),
                        ([good[0], good[0], "-o", os.path.join(out_dir, "twice")], "two inputs, one output")):
         p, _ = run([cad2sg] + args)
