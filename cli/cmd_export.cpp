@@ -48,17 +48,22 @@ std::string human_bytes(size_t b) {
     return fmt::format("{} B", b);
 }
 
-/// Converts `file` to `out` (`progress` on stderr while it runs). `batch`: the summary
-/// leaves out the input's name (the caller prints it first). Throws InputError / OutputError.
+/// Converts `file` to `out`. `batch`: the summary leaves out the input's name (the caller
+/// prints it first). `alone` (nothing else converts meanwhile): progress on stderr, and the
+/// import warnings logged as soon as the file is read instead of returned. Throws
+/// InputError / OutputError.
 Converted convert_one(const MainArgs& a, const std::string& file, const std::filesystem::path& out,
-                      bool batch, bool progress) {
+                      bool batch, bool alone) {
     ImportOptions opt = a.opt;
-    opt.progress = make_progress(progress);
+    opt.progress = make_progress(alone);
     const auto t0 = std::chrono::steady_clock::now();
     ImportReport rep;
     Scene s = import_file(file, opt, rep);
     Converted c;
-    c.warnings = import_warning_lines(rep);
+    if (alone)
+        log_import_warnings(rep);
+    else
+        c.warnings = import_warning_lines(rep);
     const SceneStats st = compute_stats(s);
     if (st.parts == 0 || st.triangles == 0)
         throw InputError(file, "no geometry to write (0 triangulated parts)");
@@ -253,7 +258,6 @@ std::function<int()> setup_main_job(CLI::App& app) {
             if (std::filesystem::weakly_canonical(out) == std::filesystem::weakly_canonical(file))
                 throw UsageError("output " + out.string() + " would overwrite the input");
             const Converted c = convert_one(*a, file, out, false, true);
-            for (const auto& w : c.warnings) spdlog::warn("{}", w);
             std::fputs(c.summary.c_str(), human);
             if (!a->json.empty()) write_json(a->json, c.json);
             return 0;
