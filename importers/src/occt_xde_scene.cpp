@@ -728,37 +728,33 @@ void ReaderFinisher::start(std::function<void()> work) {
     });
 }
 
-void ReaderFinisher::run_checks(const Handle(XSControl_WorkSession)& ws) {
+ImportReport ReaderFinisher::run_checks(const Handle(XSControl_WorkSession)& ws,
+                                        const std::vector<OcctMessageCapture::Line>& messages) {
     ImportReport found;
+    auto failed = [&](const char* what) {
+        found.warn(fmt::format("reader_errors: the model check failed: {}", what));
+        ++found.counts["reader_errors"];
+    };
     try {
         // The check list holds the model: turned into lines here, freed with the reader.
-        add_reader_checks(ws->ModelCheckList(), messages_, found);
+        add_reader_checks(ws->ModelCheckList(), messages, found);
     } catch (const Standard_Failure& e) {
-        found.warn(fmt::format("reader_errors: the model check failed: {}",
-                               e.GetMessageString() ? e.GetMessageString() : "exception"));
-        ++found.counts["reader_errors"];
+        failed(e.GetMessageString() ? e.GetMessageString() : "OpenCASCADE exception");
     } catch (const std::exception& e) {
-        found.warn(fmt::format("reader_errors: the model check failed: {}", e.what()));
-        ++found.counts["reader_errors"];
+        failed(e.what());
     } catch (...) {
-        found.warn("reader_errors: the model check failed");
-        ++found.counts["reader_errors"];
+        failed("unknown exception");
     }
-    std::lock_guard<std::mutex> g(mutex_);
-    found_ = std::move(found);
-    checked_ = true;
-    cv_.notify_all();
+    return found;
 }
 
 void ReaderFinisher::add_checks(ImportReport& report) {
-    if (added_) return;
-    added_ = true;
-    std::unique_lock<std::mutex> lk(mutex_);
-    cv_.wait(lk, [&] { return checked_; });
+    if (!found_.valid()) return;  // added already
+    const ImportReport found = found_.get();
     // The reader's findings come first, as they happened first.
-    for (const auto& [k, v] : found_.counts) report.counts[k] += v;
-    report.warnings.insert(report.warnings.begin(), found_.warnings.begin(),
-                           found_.warnings.end());
+    for (const auto& [k, v] : found.counts) report.counts[k] += v;
+    report.warnings.insert(report.warnings.begin(), found.warnings.begin(),
+                           found.warnings.end());
 }
 
 ReaderFinisher::~ReaderFinisher() {

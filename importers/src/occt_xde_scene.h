@@ -91,8 +91,8 @@ private:
 #include <Interface_CheckIterator.hxx>
 #include <XSControl_WorkSession.hxx>
 
-#include <condition_variable>
 #include <functional>
+#include <future>
 #include <memory>
 #include <thread>
 
@@ -116,10 +116,12 @@ class ReaderFinisher {
 public:
     template <class Reader>
     ReaderFinisher(std::unique_ptr<Reader> reader, Handle(XSControl_WorkSession) ws,
-                   std::vector<OcctMessageCapture::Line> messages)
-        : messages_(std::move(messages)) {
-        start([r = std::shared_ptr<Reader>(std::move(reader)), ws = std::move(ws), this]() mutable {
-            run_checks(ws);
+                   std::vector<OcctMessageCapture::Line> messages) {
+        auto found = std::make_shared<std::promise<ImportReport>>();
+        found_ = found->get_future();
+        start([r = std::shared_ptr<Reader>(std::move(reader)), ws = std::move(ws),
+               messages = std::move(messages), found]() mutable {
+            found->set_value(run_checks(ws, messages));
             ws.Nullify();
             r.reset();
         });
@@ -134,14 +136,11 @@ public:
 
 private:
     void start(std::function<void()> work);
-    void run_checks(const Handle(XSControl_WorkSession)& ws);
+    /// The checks and `messages` as warnings and counts.
+    static ImportReport run_checks(const Handle(XSControl_WorkSession)& ws,
+                                   const std::vector<OcctMessageCapture::Line>& messages);
 
-    std::vector<OcctMessageCapture::Line> messages_;
-    ImportReport found_;  ///< the checks as warnings and counts
-    std::mutex mutex_;
-    std::condition_variable cv_;
-    bool checked_ = false;
-    bool added_ = false;
+    std::future<ImportReport> found_;
     std::thread thread_;
 };
 
