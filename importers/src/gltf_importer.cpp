@@ -16,7 +16,8 @@
 //   node that references it; glTF meshes whose primitives use exactly the same accessors and
 //   differ only in one material (our writer's material-override variants) become the same
 //   Scene mesh plus a node material_override;
-// * TRIANGLES only: other modes are skipped and counted in notes; missing normals are generated
+// * TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN (as triangles; a strip's degenerate joins
+//   dropped); points and lines are skipped and counted in notes; missing normals are generated
 //   (area-weighted, counted in notes); `extras.source_path` goes back to Scene::source_path.
 #include <draco/compression/decode.h>
 #include <draco/mesh/mesh.h>
@@ -48,6 +49,19 @@ constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
 constexpr uint32_t kChunkJson = 0x4E4F534A;
 constexpr uint32_t kChunkBin = 0x004E4942;
 constexpr const char* kDracoExt = "KHR_draco_mesh_compression";
+
+/// TRIANGLES (4), TRIANGLE_STRIP (5), TRIANGLE_FAN (6): what becomes triangles.
+bool triangle_mode(int64_t mode) { return mode >= 4 && mode <= 6; }
+
+/// Appends the triangles `list` draws in `mode` (strips and fans skip their degenerate
+/// joins; a list keeps every triangle, as written).
+void append_triangles(const std::vector<uint32_t>& list, int64_t mode, std::vector<uint32_t>& out) {
+    if (mode == 4) {
+        out.insert(out.end(), list.begin(), list.end() - std::ptrdiff_t(list.size() % 3));
+        return;
+    }
+    append_strip_triangles(list, mode == 6, out);
+}
 
 uint32_t read_u32(const std::string& s, size_t at) {
     uint32_t v = 0;
@@ -532,7 +546,7 @@ private:
         std::vector<std::optional<VertexWindow>> windows(gm["primitives"].size());
         for (size_t p = 0; p < gm["primitives"].size(); ++p) {
             const json& prim = gm["primitives"][p];
-            if (!prim.is_object() || get_int(prim, "mode", 4, mw) != 4 ||
+            if (!prim.is_object() || !triangle_mode(get_int(prim, "mode", 4, mw)) ||
                 !prim.contains("attributes") || !prim["attributes"].is_object() ||
                 (prim.contains("extensions") && prim["extensions"].is_object() &&
                  prim["extensions"].contains(kDracoExt)))
@@ -547,7 +561,7 @@ private:
             const std::string pw = mw + ".primitives[" + std::to_string(p) + "]";
             const json& prim = gm["primitives"][p];
             const int64_t mode = get_int(prim, "mode", 4, pw);
-            if (mode != 4) {
+            if (!triangle_mode(mode)) {
                 ++builder_.notes()["gltf_non_triangle_primitives"];
                 continue;
             }
@@ -589,12 +603,13 @@ private:
                             fail(pw + ": index " + std::to_string(uint64_t(x)) + " out of range (" +
                                  std::to_string(nv) + " vertices)");
                     }
-                    for (size_t t = 0; t + 2 < n; t += 3)
-                        for (int c = 0; c < 3; ++c)
-                            mesh.indices.push_back(base + static_cast<uint32_t>(idx[t + size_t(c)]));
+                    std::vector<uint32_t> list(n);
+                    for (size_t k = 0; k < n; ++k) list[k] = base + static_cast<uint32_t>(idx[k]);
+                    append_triangles(list, mode, mesh.indices);
                 } else {
-                    for (uint32_t t = 0; t + 2 < nv; t += 3)
-                        mesh.indices.insert(mesh.indices.end(), {base + t, base + t + 1, base + t + 2});
+                    std::vector<uint32_t> list(nv);
+                    for (uint32_t k = 0; k < nv; ++k) list[k] = base + k;
+                    append_triangles(list, mode, mesh.indices);
                 }
             }
             const auto count = static_cast<uint32_t>(mesh.indices.size()) - first_index;

@@ -8,6 +8,7 @@
 /// refresh the scene's bounds (`update_world`) before they return.
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "cad2sg/graph/scene.h"
@@ -80,5 +81,19 @@ struct PartCheck {
 WeldResult weld_scene(Scene& s, double eps = -1.0, bool keep_attribute_seams = true);
 /// recompute_normals on every mesh of `s`.
 void recompute_normals_scene(Scene& s, double crease_angle_deg);
+
+struct StripResult {
+    std::vector<uint32_t> indices;  ///< one TRIANGLE_STRIP, strips joined by degenerate triangles
+    size_t strips = 0;              ///< strips before joining
+    size_t triangles = 0;           ///< triangles drawn (the list's, less the dropped ones)
+    size_t dropped_degenerate = 0;  ///< list triangles with a repeated (or out-of-range) index
+};
+/// The triangles of the list `list` (3 indices each, vertices below `vertex_count`) as one
+/// triangle strip (glTF mode 5, GL_TRIANGLE_STRIP): every triangle drawn once with its
+/// winding, none added but the degenerate ones that join strips (glTF has no primitive
+/// restart). Greedy growth with swaps, both ways from each start: CAD tessellations come
+/// to about 1.3-1.5 indices per triangle instead of 3. Triangles with a repeated index draw
+/// nothing and are left out. Decode with `strip_triangles` (graph/mesh.h).
+[[nodiscard]] StripResult triangle_strip(std::span<const uint32_t> list, uint32_t vertex_count);
 
 }  // namespace cad2sg

@@ -4,6 +4,7 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -52,5 +53,12 @@ struct Mesh {
     /// Adds one primitive covering all indices when there is none.
     void ensure_primitive(int32_t material = -1);
 };
+
+/// Appends to `out` (3 indices each) the triangles a TRIANGLE_STRIP (`fan` = false) or a
+/// TRIANGLE_FAN draws with `indices`, in GL's (and glTF's) order and winding: strip position
+/// k is (i[k], i[k+1], i[k+2]) for even k and (i[k+1], i[k], i[k+2]) for odd k; fan position
+/// k is (i[0], i[k+1], i[k+2]). Triangles with a repeated index (the joins of strips) are
+/// skipped. Returns how many were appended.
+size_t append_strip_triangles(std::span<const uint32_t> indices, bool fan, std::vector<uint32_t>& out);
 
 }  // namespace cad2sg
