@@ -425,8 +425,11 @@ void tessellate(UniqueShape& u, const XdeUnits& units, const ImportOptions& opt,
 }
 
 /// The mesh of a unique shape, centred on its box centre and scaled to metres.
-/// `part_material` draws the faces without a color of their own.
-Mesh make_mesh(const UniqueShape& u, int32_t part_material, double to_m, glm::dvec3& centre) {
+/// `part_material` draws the faces without a color of their own. Triangles whose corners
+/// weld into one vertex (two nodes of a face at one float position: no area) are left out
+/// and added to `degenerate`.
+Mesh make_mesh(const UniqueShape& u, int32_t part_material, double to_m, glm::dvec3& centre,
+               int64_t& degenerate) {
     Aabb box;
     for (const auto& p : u.positions) box.extend(p);
     centre = box.empty() ? glm::dvec3(0.0) : box.center();
@@ -487,9 +490,17 @@ Mesh make_mesh(const UniqueShape& u, int32_t part_material, double to_m, glm::dv
         if (idx.empty()) continue;
         Primitive pr;
         pr.first_index = static_cast<uint32_t>(m.indices.size());
-        pr.index_count = static_cast<uint32_t>(idx.size());
         pr.material = slot >= 0 ? slot : part_material;
-        for (uint32_t v : idx) m.indices.push_back(remap[v]);
+        for (size_t t = 0; t + 2 < idx.size(); t += 3) {
+            const uint32_t a = remap[idx[t]], b = remap[idx[t + 1]], c = remap[idx[t + 2]];
+            if (a == b || b == c || a == c) {
+                ++degenerate;
+                continue;
+            }
+            m.indices.insert(m.indices.end(), {a, b, c});
+        }
+        pr.index_count = static_cast<uint32_t>(m.indices.size()) - pr.first_index;
+        if (pr.index_count == 0) continue;
         m.primitives.push_back(pr);
     }
     // Merge adjacent primitives that ended up with the same material.
@@ -1052,7 +1063,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     std::map<std::pair<int32_t, int32_t>, MeshRef> variant;  // (unique, part material)
     std::vector<MeshRef> first(uniques.size());
     std::vector<int32_t> first_material(uniques.size(), -1);
-    int64_t faces_total = 0, faces_untriangulated = 0;
+    int64_t faces_total = 0, faces_untriangulated = 0, degenerate = 0;
     double deviation_sum_sq = 0.0;
     for (const auto& u : uniques) {
         faces_total += static_cast<int64_t>(u.face_count);
@@ -1100,7 +1111,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         MeshRef ref;
         int32_t override_material = -1;
         if (first[ui].mesh < 0) {
-            Mesh m = make_mesh(u, n.part_material, to_m, first[ui].centre);
+            Mesh m = make_mesh(u, n.part_material, to_m, first[ui].centre, degenerate);
             m.name = n.name;
             first[ui].mesh = static_cast<int32_t>(builder.add_mesh(std::move(m)));
             first_material[ui] = n.part_material;
@@ -1113,7 +1124,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         } else {
             auto& v = variant[{n.unique, n.part_material}];
             if (v.mesh < 0) {
-                Mesh m = make_mesh(u, n.part_material, to_m, v.centre);
+                Mesh m = make_mesh(u, n.part_material, to_m, v.centre, degenerate);
                 m.name = n.name;
                 v.mesh = static_cast<int32_t>(builder.add_mesh(std::move(m)));
             }
@@ -1128,6 +1139,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     }
     if (report.deviation_samples > 0)
         report.deviation_rms = std::sqrt(deviation_sum_sq / double(report.deviation_samples));
+    if (degenerate > 0) notes["degenerate_triangles"] = degenerate;
     if (faces_untriangulated > 0) {
         notes["untriangulated_faces"] = faces_untriangulated;
         report.warn(fmt::format("{} of {} faces gave no triangles (left out of the meshes){}",
