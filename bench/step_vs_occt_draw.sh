@@ -63,9 +63,10 @@ TCL
   size=$(( $(stat -c %s "$OUT/$n-occt.glb" 2>/dev/null || echo 0) / 1024 ))
   printf "| %s | occt-draw | %s | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$r" "$m" "$w" "$wall" "$cpu" "$rss" "$tri" "$size"
   o_wall=$wall; o_size=$size; o_cpu=$cpu
-  # --- cad2sg (plain, KHR_mesh_quantization, Draco)
-  for variant in plain quantize draco; do
+  # --- cad2sg (plain, KHR_mesh_quantization, that with triangle strips, Draco)
+  for variant in plain quantize strips draco; do
     extra=(); [ $variant = draco ] && extra=(--draco); [ $variant = quantize ] && extra=(--quantize)
+    [ $variant = strips ] && extra=(--quantize --strips)
     best_of "$n-$variant" "$CAD2SG" "$f" -o "$OUT/$n-$variant.glb" \
         --deflection "$DEFL" --angular 20 --json "$OUT/$n-$variant.json" "${extra[@]}"
     read -r r m w tri st < <(python3 -c "import json;j=json.load(open('$OUT/$n-$variant.json'));i=j['import'];s=i.get('stage_seconds',{});print(round(i['read_seconds'],2),round(i['tessellate_seconds'],2),round(j['seconds']['write'],2),j['triangles'],','.join('%s=%.2f'%(k,v) for k,v in sorted(s.items())))")
@@ -73,8 +74,9 @@ TCL
     rss=$(awk -F': ' '/Maximum resident/ {printf "%.0f", $2/1024}' "$OUT/$n-$variant.time")
     cpu=$(awk -F': ' '/(User|System) time/ {s+=$2} END {printf "%.2f", s}' "$OUT/$n-$variant.time")
     size=$(( $(stat -c %s "$OUT/$n-$variant.glb") / 1024 ))
-    printf "| %s | cad2sg %s | %s | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$variant" "$r" "$m" "$w" "$wall" "$cpu" "$rss" "$tri" "$size"
-    python3 -c "print('|  | ratio occt/cad2sg $variant | | | | %.2fx | %.2fx | | | %.2fx |' % ($o_wall/max($wall,1e-3), $o_cpu/max($cpu,1e-3), $o_size/max($size,1)))"
+    label=$variant; [ $variant = strips ] && label="quantize+strips"
+    printf "| %s | cad2sg %s | %s | %s | %s | %s | %s | %s | %s | %s |\n" "$n" "$label" "$r" "$m" "$w" "$wall" "$cpu" "$rss" "$tri" "$size"
+    python3 -c "print('|  | ratio occt/cad2sg $label | | | | %.2fx | %.2fx | | | %.2fx |' % ($o_wall/max($wall,1e-3), $o_cpu/max($cpu,1e-3), $o_size/max($size,1)))"
     echo "<!-- $n $variant stages: $st -->"
   done
 done

@@ -83,11 +83,13 @@ Converted convert_one(const MainArgs& a, const std::string& file, const std::fil
                      st.parts, st.instanced_parts, st.meshes, st.materials, st.triangles);
     h += fmt::format(
         "  output {}{}; read {:.2f} s, tessellate {:.2f} s, write {:.2f} s, total {:.2f} s\n",
-        human_bytes(w.bytes), a.gltf.draco ? " (Draco)" : a.gltf.quantize ? " (quantized)" : "",
+        human_bytes(w.bytes), output_kind(a.gltf),
         rep.read_seconds, rep.tessellate_seconds, w.seconds, total);
     if (rep.deviation_samples > 0)
         h += fmt::format("  tessellation deviation: {}\n", deviation_summary(rep));
     if (a.gltf.quantize) h += fmt::format("  quantization error: {}\n", quantize_summary(w));
+    if (a.gltf.strips && !a.gltf.draco)
+        h += fmt::format("  strips: {:.2f} indices per triangle (lists: 3)\n", indices_per_triangle(w));
     if (!rep.warnings.empty()) h += fmt::format("  {} warning(s)\n", rep.warnings.size());
 
     nlohmann::json& j = c.json;
@@ -105,6 +107,8 @@ Converted convert_one(const MainArgs& a, const std::string& file, const std::fil
     j["gltf"] = {{"meshes", w.gltf_meshes}, {"nodes", w.gltf_nodes}, {"accessors", w.accessors}};
     if (a.gltf.draco) j["draco_error_m"] = {{"max", w.draco_max_error}, {"rms", w.draco_rms_error}};
     j["quantize"] = a.gltf.quantize;
+    j["strips"] = a.gltf.strips && !a.gltf.draco;
+    if (!a.gltf.draco) j["indices_per_triangle"] = indices_per_triangle(w);
     if (a.gltf.quantize)
         j["quantize_error"] = {{"max_m", w.quantize_max_error},
                                {"max_normal_deg", w.quantize_max_normal_deg}};

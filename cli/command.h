@@ -61,4 +61,8 @@ nlohmann::json import_report_json(const ImportReport& r);
 std::string deviation_summary(const ImportReport& r);
 /// "positions max X m, normals max Y deg" of a --quantize write.
 std::string quantize_summary(const GltfWriteReport& w);
+/// " (Draco)", " (quantized, strips)", ... for the output line; "" for plain lists.
+std::string output_kind(const GltfWriteOptions& g);
+/// Indices written per unique triangle (3 for lists); 0 with Draco.
+double indices_per_triangle(const GltfWriteReport& w);
 }  // namespace cad2sg::cli

@@ -67,6 +67,23 @@ void add_draco_options(CLI::App& cmd, GltfWriteOptions& gltf, const std::string&
                  "8-bit normals (half the vertex bytes; read by three.js, Babylon.js, Blender); "
                  "prints the error it causes")
         ->excludes("--draco");
+    cmd.add_flag("--strips", gltf.strips,
+                 "Triangle strips (core glTF mode 5) instead of triangle lists: about half the "
+                 "index bytes (1.3-1.5 indices per triangle instead of 3), same triangles; with "
+                 "--quantize the smallest output without Draco")
+        ->excludes("--draco");
+}
+
+std::string output_kind(const GltfWriteOptions& g) {
+    if (g.draco) return " (Draco)";
+    if (g.quantize && g.strips) return " (quantized, strips)";
+    if (g.quantize) return " (quantized)";
+    if (g.strips) return " (strips)";
+    return "";
+}
+
+double indices_per_triangle(const GltfWriteReport& w) {
+    return w.triangles ? double(w.indices) / double(w.triangles) : 0.0;
 }
 
 std::vector<std::string> import_warning_lines(const ImportReport& r) {

@@ -13,7 +13,10 @@
 //   one atomic rename (AtomicFile), and nothing can be left half-written next to it.
 // * Indices are UNSIGNED_SHORT wherever a primitive's vertex span fits below 65535 (65535
 //   itself is the primitive-restart value, which the Khronos validator rejects); bigger
-//   primitives are cut into runs that fit (see build_primitives), else UNSIGNED_INT.
+//   primitives are cut into runs that fit (see plan_runs), else UNSIGNED_INT.
+// * With `strips`, each run is one TRIANGLE_STRIP (mode 5) where that is shorter than its
+//   list: the strips of a run are joined by degenerate triangles (glTF forbids primitive
+//   restart), so a run stays one primitive and one accessor.
 #include "cad2sg/converters/gltf_writer.h"
 
 #include <spdlog/spdlog.h>
@@ -38,6 +41,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "cad2sg/converters/mesh_ops.h"
 #include "cad2sg/graph/atomic_file.h"
 #include "cad2sg/graph/errors.h"
 #include "gltf_draco.h"
@@ -210,7 +214,10 @@ public:
             model_.extensionsUsed.push_back(kDracoExt);
             model_.extensionsRequired.push_back(kDracoExt);
             encode_all_draco();
-        } else if (opt_.quantize) {
+        } else if (opt_.strips) {
+            prepare_all_strips();
+        }
+        if (!opt_.draco && opt_.quantize) {
             model_.extensionsUsed.push_back("KHR_mesh_quantization");
             model_.extensionsRequired.push_back("KHR_mesh_quantization");
             dequant_.assign(scene_.meshes.size(), glm::dmat4(1.0));
@@ -255,6 +262,8 @@ public:
     double draco_max_error() const { return draco_max_; }
     double quantize_max_error() const { return quant_max_; }
     double quantize_max_normal_deg() const { return quant_max_normal_deg_; }
+    size_t triangles_written() const { return triangles_written_; }
+    size_t indices_written() const { return indices_written_; }
     double draco_rms_error() const {
         return draco_samples_ ? std::sqrt(draco_sum_sq_ / static_cast<double>(draco_samples_)) : 0.0;
     }
@@ -381,39 +390,39 @@ private:
         }
     }
 
-    void build_primitives(size_t mesh_id, MeshEntry& e) {
-        const Mesh& mesh = scene_.meshes[mesh_id];
-        const size_t nv = mesh.positions.size();
-        if (nv == 0 || mesh.indices.empty()) return;
-        for (uint32_t idx : mesh.indices)
-            if (idx >= nv)
-                throw OutputError("mesh '" + mesh.name + "': index " + std::to_string(idx) +
-                                  " out of range (" + std::to_string(nv) + " vertices)");
-        const bool has_n = mesh.normals.size() == nv;
-        const bool has_t = mesh.texcoords.size() == nv;
-        const bool has_c = mesh.colors.size() == nv;
-        if (opt_.draco) {
-            build_draco_primitives(mesh_id, e);
-            return;
-        }
-
-        // Index ranges: a primitive whose vertices all fit below 65535 (the restart value)
-        // gets 16-bit indices. A bigger one is cut, in triangle order, into runs whose vertex
-        // span stays below that, each with 16-bit indices relative to the run's lowest vertex
-        // and vertex accessors that start there (same buffer views, an accessor byteOffset):
-        // tessellated faces keep their vertices together, so a 1.2 M-index part becomes a few
-        // runs and half its index bytes. Where the spans are scattered (runs would be short),
-        // the primitive keeps 32-bit indices.
-        struct Run {
-            uint32_t lo = 0, hi = 0;  ///< vertex span
-            size_t offset = 0;        ///< into i16 or i32, elements
-            uint32_t count = 0;
-            bool u16 = true;
-            int32_t material = 0;
-        };
+    /// A run of one primitive's indices with one index type (see plan_runs).
+    struct Run {
+        uint32_t lo = 0, hi = 0;  ///< vertex span
+        size_t offset = 0;        ///< into mesh.indices while planned; then into i16 or i32
+        uint32_t count = 0;       ///< indices
+        bool u16 = true;
+        int32_t material = 0;
+        int mode = TINYGLTF_MODE_TRIANGLES;
+    };
+    /// The indices one run draws with (absolute vertex ids) and how.
+    struct RunIndices {
+        std::vector<uint32_t> idx;
+        size_t triangles = 0;
+        int mode = TINYGLTF_MODE_TRIANGLES;
+    };
+    struct IndexRuns {
         std::vector<Run> runs;
         std::vector<uint16_t> i16;
         std::vector<uint32_t> i32;
+        size_t triangles = 0;  ///< drawn by the runs
+    };
+
+    /// Index ranges: a primitive whose vertices all fit below 65535 (the restart value) gets
+    /// 16-bit indices. A bigger one is cut, in triangle order, into runs whose vertex span
+    /// stays below that, each with 16-bit indices relative to the run's lowest vertex and
+    /// vertex accessors that start there (same buffer views, an accessor byteOffset):
+    /// tessellated faces keep their vertices together, so a 1.2 M-index part becomes a few
+    /// runs and half its index bytes. Where the spans are scattered (runs would be short),
+    /// the primitive keeps 32-bit indices.
+    static std::vector<Run> plan_runs(const Mesh& mesh) {
+        std::vector<Run> runs;
+        const size_t nv = mesh.positions.size();
+        if (nv == 0 || mesh.indices.empty()) return runs;
         constexpr uint32_t kSpan = 65535;  // lo..hi must satisfy hi - lo < kSpan
         constexpr uint32_t kMinRunTriangles = 2048;
         for (const Primitive& p : mesh.primitives) {
@@ -452,18 +461,123 @@ private:
                                        p.material});
             }
             for (Run& r : mine) {
-                const uint32_t* src = idx + r.offset;
-                if (r.u16) {
-                    r.offset = i16.size();
-                    for (uint32_t k = 0; k < r.count; ++k)
-                        i16.push_back(static_cast<uint16_t>(src[k] - r.lo));
-                } else {
-                    r.offset = i32.size();
-                    i32.insert(i32.end(), src, src + r.count);
-                }
+                r.offset += p.first_index;
                 runs.push_back(r);
             }
         }
+        return runs;
+    }
+
+    /// A planned run's indices: the list as it is, or with `strips` a strip where that is
+    /// shorter (isolated triangles are not); triangles that draw nothing are dropped then.
+    static RunIndices run_indices(const Mesh& mesh, const Run& r, bool strips) {
+        RunIndices out;
+        const uint32_t* src = mesh.indices.data() + r.offset;
+        if (!strips) {
+            out.idx.assign(src, src + r.count);
+            out.triangles = r.count / 3;
+            return out;
+        }
+        std::vector<uint32_t> local(r.count);
+        for (uint32_t k = 0; k < r.count; ++k) local[k] = src[k] - r.lo;
+        StripResult st = triangle_strip(local, r.hi - r.lo + 1);
+        out.triangles = st.triangles;
+        if (st.indices.size() < r.count) {
+            out.idx = std::move(st.indices);
+            out.mode = TINYGLTF_MODE_TRIANGLE_STRIP;
+        } else if (st.dropped_degenerate) {
+            append_strip_triangles(st.indices, false, out.idx);
+        } else {
+            out.idx = std::move(local);
+        }
+        for (uint32_t& v : out.idx) v += r.lo;
+        return out;
+    }
+
+    /// The runs with their indices packed into the 16- and 32-bit arrays (empty runs go).
+    static IndexRuns assemble(std::vector<Run> runs, std::vector<RunIndices> idx) {
+        IndexRuns out;
+        for (size_t k = 0; k < runs.size(); ++k) {
+            Run r = runs[k];
+            const RunIndices& ri = idx[k];
+            if (ri.triangles == 0) continue;
+            r.mode = ri.mode;
+            r.count = static_cast<uint32_t>(ri.idx.size());
+            if (r.u16) {
+                r.offset = out.i16.size();
+                for (uint32_t v : ri.idx) out.i16.push_back(static_cast<uint16_t>(v - r.lo));
+            } else {
+                r.offset = out.i32.size();
+                out.i32.insert(out.i32.end(), ri.idx.begin(), ri.idx.end());
+            }
+            out.triangles += ri.triangles;
+            out.runs.push_back(r);
+        }
+        return out;
+    }
+
+    /// Throws OutputError naming the mesh if an index is not below its vertex count.
+    static void check_indices(const Mesh& mesh) {
+        const size_t nv = mesh.positions.size();
+        for (uint32_t idx : mesh.indices)
+            if (idx >= nv)
+                throw OutputError("mesh '" + mesh.name + "': index " + std::to_string(idx) +
+                                  " out of range (" + std::to_string(nv) + " vertices)");
+    }
+
+    /// The index runs of one mesh, serially.
+    static IndexRuns prepare_indices(const Mesh& mesh, const GltfWriteOptions& opt) {
+        std::vector<Run> runs = plan_runs(mesh);
+        std::vector<RunIndices> idx;
+        for (const Run& r : runs) idx.push_back(run_indices(mesh, r, opt.strips));
+        return assemble(std::move(runs), std::move(idx));
+    }
+
+    /// With `strips` (0.1-0.2 s per million triangles): every run of every mesh at once, on
+    /// all cores (one big part is several runs), before the model is built.
+    void prepare_all_strips() {
+        const size_t nm = scene_.meshes.size();
+        std::vector<std::vector<Run>> plans(nm);
+        std::vector<std::pair<size_t, size_t>> jobs;  // (mesh, run)
+        for (size_t m = 0; m < nm; ++m) {
+            check_indices(scene_.meshes[m]);
+            plans[m] = plan_runs(scene_.meshes[m]);
+            for (size_t k = 0; k < plans[m].size(); ++k) jobs.emplace_back(m, k);
+        }
+        // Largest first, so that one big run does not finish last alone.
+        std::sort(jobs.begin(), jobs.end(), [&](const auto& a, const auto& b) {
+            return plans[a.first][a.second].count > plans[b.first][b.second].count;
+        });
+        std::vector<std::vector<RunIndices>> done(nm);
+        for (size_t m = 0; m < nm; ++m) done[m].resize(plans[m].size());
+        parallel_for(jobs.size(), [&](size_t j) {
+            const auto [m, k] = jobs[j];
+            done[m][k] = run_indices(scene_.meshes[m], plans[m][k], true);
+        });
+        prepared_.resize(nm);
+        for (size_t m = 0; m < nm; ++m)
+            prepared_[m] = assemble(std::move(plans[m]), std::move(done[m]));
+    }
+
+    void build_primitives(size_t mesh_id, MeshEntry& e) {
+        const Mesh& mesh = scene_.meshes[mesh_id];
+        const size_t nv = mesh.positions.size();
+        if (nv == 0 || mesh.indices.empty()) return;
+        check_indices(mesh);
+        const bool has_n = mesh.normals.size() == nv;
+        const bool has_t = mesh.texcoords.size() == nv;
+        const bool has_c = mesh.colors.size() == nv;
+        if (opt_.draco) {
+            build_draco_primitives(mesh_id, e);
+            return;
+        }
+
+        IndexRuns prepared = prepared_.empty() ? prepare_indices(mesh, opt_) : std::move(prepared_[mesh_id]);
+        triangles_written_ += prepared.triangles;
+        indices_written_ += prepared.i16.size() + prepared.i32.size();
+        const std::vector<Run>& runs = prepared.runs;
+        const std::vector<uint16_t>& i16 = prepared.i16;
+        const std::vector<uint32_t>& i32 = prepared.i32;
         if (runs.empty()) return;
 
         // One buffer view per vertex attribute of the mesh; accessors per vertex span.
@@ -537,7 +651,7 @@ private:
         };
         for (const Run& r : runs) {
             tinygltf::Primitive gp;
-            gp.mode = TINYGLTF_MODE_TRIANGLES;
+            gp.mode = r.mode;
             gp.attributes = attributes(r.u16 ? r.lo : 0, r.u16 ? r.hi : uint32_t(nv - 1));
             gp.indices = add_accessor(
                 model_, r.u16 ? i16_view : i32_view, r.offset * (r.u16 ? 2 : 4),
@@ -605,11 +719,10 @@ private:
         return out;
     }
 
-    /// Encodes every mesh with Draco, the meshes spread over the cores. An OutputError of a
-    /// worker is rethrown here.
-    void encode_all_draco() {
-        draco_.assign(scene_.meshes.size(), {});
-        const size_t n = scene_.meshes.size();
+    /// Calls f(i) for i in [0, n), spread over the cores; the first exception of a worker
+    /// is rethrown here (the others stop taking work).
+    template <class F>
+    static void parallel_for(size_t n, F&& f) {
         const unsigned workers =
             static_cast<unsigned>(std::min<size_t>(n, std::max(1u, std::thread::hardware_concurrency())));
         std::atomic<size_t> next{0};
@@ -618,7 +731,7 @@ private:
         auto work = [&] {
             for (size_t i; (i = next++) < n;) {
                 try {
-                    draco_[i] = encode_draco_mesh(scene_.meshes[i], opt_);
+                    f(i);
                 } catch (...) {
                     std::lock_guard<std::mutex> g(error_mutex);
                     if (!error) error = std::current_exception();
@@ -631,6 +744,13 @@ private:
         work();
         for (auto& t : pool) t.join();
         if (error) std::rethrow_exception(error);
+    }
+
+    /// Encodes every mesh with Draco, the meshes spread over the cores.
+    void encode_all_draco() {
+        draco_.assign(scene_.meshes.size(), {});
+        parallel_for(scene_.meshes.size(),
+                     [&](size_t i) { draco_[i] = encode_draco_mesh(scene_.meshes[i], opt_); });
     }
 
     /// The glTF primitives of a mesh encoded by encode_all_draco: each its own buffer view;
@@ -713,8 +833,10 @@ private:
     BufferWriter buffer_;
     std::vector<MeshEntry> cache_;
     std::vector<DracoMesh> draco_;  ///< per Scene mesh, filled by encode_all_draco
+    std::vector<IndexRuns> prepared_;  ///< per Scene mesh with `strips`; else built on use
     std::vector<glm::dmat4> dequant_;  ///< per Scene mesh with `quantize`; identity if none
     double quant_max_ = 0.0, quant_max_normal_deg_ = 0.0;
+    size_t triangles_written_ = 0, indices_written_ = 0;  ///< without Draco
     std::map<std::pair<size_t, int32_t>, int> variants_;
     int default_material_ = -1;
     size_t repaired_normals_ = 0;
@@ -762,6 +884,8 @@ GltfWriteReport write_gltf(const Scene& scene, const std::filesystem::path& out,
     r.draco_max_error = builder.draco_max_error();
     r.quantize_max_error = builder.quantize_max_error();
     r.quantize_max_normal_deg = builder.quantize_max_normal_deg();
+    r.triangles = builder.triangles_written();
+    r.indices = builder.indices_written();
     r.draco_rms_error = builder.draco_rms_error();
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     spdlog::debug("glTF: wrote {} ({} bytes, {} meshes, {} nodes, {} accessors) in {:.3f} s",

@@ -247,20 +247,51 @@ TEST(GltfWriter, DracoWritesExtensionAndMeasuresError) {
 
 // ---- read back with the glTF importer --------------------------------------------------
 
-/// (extension, mode): 0 plain, 1 Draco, 2 KHR_mesh_quantization.
+/// (extension, mode): 0 plain, 1 Draco, 2 KHR_mesh_quantization, 3 triangle strips,
+/// 4 quantization and strips.
 class GltfRoundTrip : public ::testing::TestWithParam<std::tuple<const char*, int>> {};
-const char* mode_suffix(int mode) { return mode == 1 ? "_draco" : mode == 2 ? "_quant" : ""; }
+const char* mode_suffix(int mode) {
+    static const char* const s[] = {"", "_draco", "_quant", "_strips", "_quant_strips"};
+    return s[mode];
+}
+GltfWriteOptions mode_options(int mode) {
+    GltfWriteOptions opt;
+    opt.draco = mode == 1;
+    opt.quantize = mode == 2 || mode == 4;
+    opt.strips = mode >= 3;
+    return opt;
+}
 
 TEST_P(GltfRoundTrip, AssemblyKeepsNodesSharingBoundsAndMaterials) {
     const auto [ext, mode] = GetParam();
     const bool draco = mode == 1;
     const auto a = test::make_assembly_scene();
-    GltfWriteOptions opt;
-    opt.draco = draco;
-    opt.quantize = mode == 2;
+    const GltfWriteOptions opt = mode_options(mode);
     const fs::path out = temp_dir() / (std::string("rt_assembly") + mode_suffix(mode) + ext);
     const GltfWriteReport w = write_gltf(a.scene, out, opt);
-    if (mode == 2) {
+    if (opt.strips) {
+        // The bracket (a grid) is drawn as a strip; the boxes (two triangles per face, each
+        // face its own vertices) stay lists, where a strip would be longer.
+        const nlohmann::json j = gltf_json(out);
+        size_t strips = 0, lists = 0;
+        for (const auto& m : j["meshes"])
+            for (const auto& p : m["primitives"]) {
+                const int pm = p.value("mode", 4);
+                const size_t n = j["accessors"][p["indices"].get<int>()]["count"].get<size_t>();
+                if (pm == 5) {
+                    ++strips;
+                    EXPECT_EQ(m["name"], "bracket");
+                } else {
+                    ++lists;
+                    EXPECT_EQ(n % 3, 0u);
+                }
+            }
+        EXPECT_GT(strips, 0u);
+        EXPECT_GT(lists, 0u);
+        EXPECT_EQ(w.triangles, compute_stats(a.scene).unique_triangles);
+        EXPECT_LT(w.indices, 3 * w.triangles);
+    }
+    if (opt.quantize) {
         // Sharing survives quantization (the dequantization lives in each node).
         EXPECT_EQ(w.gltf_meshes, 6u);
         EXPECT_GT(w.quantize_max_error, 0.0);
@@ -290,8 +321,8 @@ TEST_P(GltfRoundTrip, AssemblyKeepsNodesSharingBoundsAndMaterials) {
     EXPECT_EQ(sb.triangles, sa.triangles);
     EXPECT_EQ(b.name, a.scene.name);
     EXPECT_EQ(b.source_path, a.scene.source_path);
-    const double tol = draco         ? 0.2 / 16383.0
-                       : mode == 2   ? 1e-4 * a.scene.world_bounds[0].diagonal()
+    const double tol = draco          ? 0.2 / 16383.0
+                       : opt.quantize ? 1e-4 * a.scene.world_bounds[0].diagonal()
                                      : 1e-6 * a.scene.world_bounds[0].diagonal();
     expect_same_bounds(a.scene, b, tol);
     // Every part's world box, not only the root's (a missing or doubled dequantization
@@ -324,9 +355,7 @@ TEST_P(GltfRoundTrip, FarFeatureStaysOneMillimetre) {
     const auto [ext, mode] = GetParam();
     const bool draco = mode == 1;
     const Scene s = test::make_far_scene();
-    GltfWriteOptions opt;
-    opt.draco = draco;
-    opt.quantize = mode == 2;
+    const GltfWriteOptions opt = mode_options(mode);
     const fs::path out = temp_dir() / (std::string("rt_far") + mode_suffix(mode) + ext);
     write_gltf(s, out, opt);
     const Scene b = read_back(out);
@@ -337,7 +366,7 @@ TEST_P(GltfRoundTrip, FarFeatureStaysOneMillimetre) {
     ASSERT_GT(valve, 0u);
     const Aabb& w = b.world_bounds[valve];
     // The valve is 3 mm x 1 mm x 1 mm at x = 1e6 m: float vertices would give 6 cm steps there.
-    const double tol = draco ? 0.003 / 16383.0 : mode == 2 ? 0.003 / 32767.0 : 1e-9;
+    const double tol = draco ? 0.003 / 16383.0 : opt.quantize ? 0.003 / 32767.0 : 1e-9;
     EXPECT_NEAR(w.size().x, 0.003, tol);
     EXPECT_NEAR(w.size().y, 0.001, tol);
     EXPECT_NEAR(w.center().x, 1.0e6 + 0.001, 1e-6);
@@ -347,7 +376,9 @@ TEST_P(GltfRoundTrip, FarFeatureStaysOneMillimetre) {
 INSTANTIATE_TEST_SUITE_P(Formats, GltfRoundTrip,
                          ::testing::Values(std::make_tuple(".glb", 0), std::make_tuple(".gltf", 0),
                                            std::make_tuple(".glb", 1), std::make_tuple(".gltf", 1),
-                                           std::make_tuple(".glb", 2), std::make_tuple(".gltf", 2)));
+                                           std::make_tuple(".glb", 2), std::make_tuple(".gltf", 2),
+                                           std::make_tuple(".glb", 3), std::make_tuple(".gltf", 3),
+                                           std::make_tuple(".glb", 4), std::make_tuple(".gltf", 4)));
 
 // ---- sample files for the Khronos validator (tests/e2e/gltf.cmake) -------------------
 
@@ -361,6 +392,7 @@ TEST(GltfSamples, WriteForValidator) {
     draco.draco = true;
     GltfWriteOptions quant;
     quant.quantize = true;
+    const GltfWriteOptions strips = mode_options(3), quant_strips = mode_options(4);
     for (const char* ext : {".glb", ".gltf"}) {
         write_gltf(a.scene, fs::path(dir) / (std::string("assembly") + ext));
         write_gltf(a.scene, fs::path(dir) / (std::string("assembly_draco") + ext), draco);
@@ -368,6 +400,8 @@ TEST(GltfSamples, WriteForValidator) {
         write_gltf(far, fs::path(dir) / (std::string("far_draco") + ext), draco);
         write_gltf(a.scene, fs::path(dir) / (std::string("assembly_quant") + ext), quant);
         write_gltf(far, fs::path(dir) / (std::string("far_quant") + ext), quant);
+        write_gltf(a.scene, fs::path(dir) / (std::string("assembly_strips") + ext), strips);
+        write_gltf(a.scene, fs::path(dir) / (std::string("assembly_quant_strips") + ext), quant_strips);
     }
 }
 

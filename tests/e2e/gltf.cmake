@@ -22,7 +22,8 @@ if(TARGET converters_tests)
   set_tests_properties(gltf_samples_write PROPERTIES
     ENVIRONMENT "CAD2SG_GLTF_SAMPLE_DIR=${_gltf_out}/samples"
     FIXTURES_SETUP gltf_samples LABELS "e2e;gltf")
-  foreach(f assembly assembly_draco assembly_quant far far_draco far_quant)
+  foreach(f assembly assembly_draco assembly_quant assembly_strips assembly_quant_strips far far_draco
+          far_quant)
     foreach(ext glb gltf)
       cad2sg_gltf_validate(gltf_validate_sample_${f}_${ext} ${_gltf_out}/samples/${f}.${ext} gltf_samples)
     endforeach()

@@ -67,7 +67,8 @@ add_test(NAME step_iges_info_bug22869_Spring_no_hang
 set_tests_properties(step_iges_info_bug22869_Spring_no_hang PROPERTIES LABELS "e2e;step_iges"
                      TIMEOUT 120 ENVIRONMENT "CAD2SG_TESSELLATION_TIMEOUT=6")
 
-# The main job, the validator (plain, Draco, KHR_mesh_quantization) and the read-back.
+# The main job, the validator (plain, Draco, KHR_mesh_quantization, quantization with
+# triangle strips) and the read-back.
 set(_si_convert
   "step/as1-oc-214-mat.stp|18|5"
   "step/as1_motor.step|35|22"
@@ -82,12 +83,14 @@ foreach(entry ${_si_convert})
   list(GET _p 1 _parts)
   list(GET _p 2 _meshes)
   get_filename_component(_name ${_file} NAME_WE)
-  foreach(variant plain draco quantize)
+  foreach(variant plain draco quantize strips)
     set(_args)
     if(variant STREQUAL "draco")
       set(_args --draco)
     elseif(variant STREQUAL "quantize")
       set(_args --quantize)
+    elseif(variant STREQUAL "strips")
+      set(_args --quantize --strips)
     endif()
     set(_glb ${_si_out}/${_name}-${variant}.glb)
     set(_t step_iges_convert_${_name}_${variant})

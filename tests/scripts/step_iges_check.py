@@ -182,7 +182,15 @@ def check_convert(cad2sg, path, out, parts, meshes, extra):
     if j.get("parts") != parts or j.get("meshes") != meshes:
         fail(f"glb read back: {j.get('parts')} parts / {j.get('meshes')} meshes, "
              f"expected {parts} / {meshes}")
-    print(f"ok read back: {parts} parts, {meshes} meshes")
+    # Lists and strips draw every triangle of the scene (Draco may drop degenerate ones).
+    if "--draco" in extra:
+        if j.get("triangles", 0) > r.get("triangles", 0) or j.get("triangles", 0) == 0:
+            fail(f"glb read back: {j.get('triangles')} triangles, written {r.get('triangles')}")
+    elif j.get("triangles") != r.get("triangles"):
+        fail(f"glb read back: {j.get('triangles')} triangles, written {r.get('triangles')}")
+    if "--strips" in extra and not r.get("indices_per_triangle", 3) < 2.0:
+        fail(f"--strips: {r.get('indices_per_triangle')} indices per triangle (lists: 3)")
+    print(f"ok read back: {parts} parts, {meshes} meshes, {j.get('triangles')} triangles")
 
 
 def check_mesher(cad2sg, path, out, min_remeshes):

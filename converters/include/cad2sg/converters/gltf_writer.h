@@ -19,6 +19,10 @@ struct GltfWriteOptions {
     /// normals as normalized 8-bit integers. Half the vertex bytes; three.js, Babylon.js and
     /// Blender read it. Ignored with `draco`.
     bool quantize = false;
+    /// Triangle strips (glTF mode 5, core glTF) instead of lists where they are shorter:
+    /// about half the index bytes on CAD tessellations (see triangle_strip). Ignored with
+    /// `draco`, which codes the connectivity itself.
+    bool strips = false;
     std::string generator = "cad2sg";
 };
 
@@ -35,6 +39,10 @@ struct GltfWriteReport {
     /// the largest angle of a dequantized normal from the original (degrees).
     double quantize_max_error = 0.0;
     double quantize_max_normal_deg = 0.0;
+    /// Without Draco: unique triangles written (shared meshes once) and the indices that
+    /// draw them (3 per triangle as lists; fewer with `strips`).
+    size_t triangles = 0;
+    size_t indices = 0;
 };
 
 /// Writes `scene` to `out` (.glb or .gltf by extension) atomically: a temporary file is
