@@ -54,6 +54,12 @@ public:
             const uint32_t* v = &list[3 * t];
             for (int k = 0; k < 3; ++k) edges_[fill[v[k]]++] = {v[(k + 1) % 3], t};
         }
+        // Sorted by end vertex: a lookup is a binary search, so the hub of a big fan (an
+        // OBJ polygon of 100k corners) costs log(degree), not degree, per step.
+        for (size_t v = 0; v + 1 < start_.size(); ++v)
+            if (start_[v + 1] - start_[v] > 1)
+                std::sort(edges_.begin() + start_[v], edges_.begin() + start_[v + 1],
+                          [](const Edge& x, const Edge& y) { return x.to < y.to || (x.to == y.to && x.tri < y.tri); });
     }
 
     StripResult run() {
@@ -128,8 +134,11 @@ private:
     /// Calls f(t) for the triangles holding the directed edge a -> b until f returns true.
     template <class F>
     bool for_each_with_edge(uint32_t a, uint32_t b, F&& f) const {
-        for (uint32_t e = start_[a]; e < start_[a + 1]; ++e)
-            if (edges_[e].to == b && f(edges_[e].tri)) return true;
+        const auto end = edges_.begin() + start_[a + 1];
+        auto e = std::lower_bound(edges_.begin() + start_[a], end, b,
+                                  [](const Edge& x, uint32_t to) { return x.to < to; });
+        for (; e != end && e->to == b; ++e)
+            if (f(e->tri)) return true;
         return false;
     }
     /// A triangle holding a -> b that is neither done nor taken by trial `trial`.

@@ -96,6 +96,18 @@ TEST(TriangleStrip, NonManifoldDuplicatesAndIsolatedTrianglesAreAllDrawn) {
     EXPECT_EQ(r.triangles, 7u);
 }
 
+// A fan of 100k triangles around one hub (an OBJ polygon triangulated from one corner):
+// every step looks up an edge of the hub, which must not cost its whole degree.
+TEST(TriangleStrip, BigFanIsOneStrip) {
+    constexpr uint32_t n = 100000;
+    std::vector<uint32_t> list;
+    for (uint32_t k = 1; k <= n; ++k) list.insert(list.end(), {0, k, k + 1});
+    const StripResult r = triangle_strip(list, n + 2);
+    expect_same_triangles(list, r);
+    // A fan is a strip with the hub repeated: 2 indices per triangle, no joins.
+    EXPECT_LE(r.indices.size(), 2 * size_t(n) + 4);
+}
+
 TEST(TriangleStrip, EmptyAndShortInputs) {
     EXPECT_TRUE(triangle_strip({}, 0).indices.empty());
     const std::vector<uint32_t> two = {0, 1};
