@@ -187,6 +187,11 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
                             {"output_bytes", w.bytes},
                             {"write_seconds", w.seconds}};
         if (a.gltf.draco) e["draco_error_m"] = {{"max", w.draco_max_error}, {"rms", w.draco_rms_error}};
+        if (a.gltf.strips && !a.gltf.draco) {
+            fmt::print("{:<12} strips: {:.2f} indices per triangle (lists: 3)\n", "",
+                       indices_per_triangle(w));
+            e["indices_per_triangle"] = indices_per_triangle(w);
+        }
         if (a.gltf.quantize) {
             fmt::print("{:<12} quantization error: {}\n", "", quantize_summary(w));
             e["quantize_error"] = {{"max_m", w.quantize_max_error},
