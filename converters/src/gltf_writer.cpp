@@ -572,7 +572,8 @@ private:
             return;
         }
 
-        IndexRuns prepared = prepared_.empty() ? prepare_indices(mesh, opt_) : std::move(prepared_[mesh_id]);
+        IndexRuns prepared =
+            prepared_.empty() ? prepare_indices(mesh, opt_) : std::move(prepared_[mesh_id]);
         triangles_written_ += prepared.triangles;
         indices_written_ += prepared.i16.size() + prepared.i32.size();
         const std::vector<Run>& runs = prepared.runs;

@@ -59,7 +59,9 @@ public:
         for (size_t v = 0; v + 1 < start_.size(); ++v)
             if (start_[v + 1] - start_[v] > 1)
                 std::sort(edges_.begin() + start_[v], edges_.begin() + start_[v + 1],
-                          [](const Edge& x, const Edge& y) { return x.to < y.to || (x.to == y.to && x.tri < y.tri); });
+                          [](const Edge& x, const Edge& y) {
+                              return x.to < y.to || (x.to == y.to && x.tri < y.tri);
+                          });
     }
 
     StripResult run() {
@@ -189,8 +191,7 @@ private:
     }
 
     /// Extends s at its end; positions are counted from an odd start when `odd`.
-    void extend(std::vector<uint32_t>& s, std::vector<uint32_t>& taken, uint32_t trial,
-                bool odd) {
+    void extend(std::vector<uint32_t>& s, std::vector<uint32_t>& taken, uint32_t trial, bool odd) {
         const size_t shift = odd ? 1 : 0;
         while (true) {
             const size_t k = s.size() - 2 + shift;  // position of the next triangle

@@ -79,7 +79,8 @@ TEST(TriangleStrip, RandomDiagonalsCostOneSwapEachNotANewStrip) {
 TEST(TriangleStrip, DropsTrianglesThatDrawNothingAndKeepsTheOthers) {
     auto list = grid(4, 4, true);
     const auto expected = canonical(list);
-    list.insert(list.end(), {3, 3, 7, 1, 2, 1, 9, 9, 9, 0, 1, 999});  // 3 degenerate, 1 out of range
+    list.insert(list.end(),
+                {3, 3, 7, 1, 2, 1, 9, 9, 9, 0, 1, 999});  // 3 degenerate, 1 out of range
     const StripResult r = triangle_strip(list, 25);
     EXPECT_EQ(r.dropped_degenerate, 4u);
     EXPECT_EQ(canonical(decode(r.indices)), expected);
@@ -88,8 +89,8 @@ TEST(TriangleStrip, DropsTrianglesThatDrawNothingAndKeepsTheOthers) {
 TEST(TriangleStrip, NonManifoldDuplicatesAndIsolatedTrianglesAreAllDrawn) {
     // Three triangles on one edge (0,1), one of them twice, a flipped copy, and two
     // triangles touching nothing.
-    const std::vector<uint32_t> list = {0, 1, 2, 1, 0, 3, 0, 1, 4, 0, 1, 4, 4, 1, 0,
-                                        10, 11, 12, 20, 22, 21};
+    const std::vector<uint32_t> list = {0, 1, 2, 1, 0,  3,  0,  1,  4,  0, 1,
+                                        4, 4, 1, 0, 10, 11, 12, 20, 22, 21};
     const StripResult r = triangle_strip(list, 23);
     std::vector<uint32_t> back = decode(r.indices);
     EXPECT_EQ(canonical(back), canonical(list));  // duplicates kept as duplicates
@@ -122,7 +123,9 @@ TEST(TriangleStrip, StripAndFanDecodeInGlOrder) {
     std::vector<uint32_t> out;
     // Strip 0 1 2 3 4: (0,1,2), (2,1,3), (2,3,4); the join 4 4 5 5 draws nothing; 5 6 7
     // sits at odd position 7, so it draws (6,5,7).
-    EXPECT_EQ(append_strip_triangles(std::vector<uint32_t>{0, 1, 2, 3, 4, 4, 5, 5, 6, 7}, false, out), 4u);
+    EXPECT_EQ(
+        append_strip_triangles(std::vector<uint32_t>{0, 1, 2, 3, 4, 4, 5, 5, 6, 7}, false, out),
+        4u);
     EXPECT_EQ(out, (std::vector<uint32_t>{0, 1, 2, 2, 1, 3, 2, 3, 4, 6, 5, 7}));
     out.clear();
     EXPECT_EQ(append_strip_triangles(std::vector<uint32_t>{0, 1, 2, 3}, true, out), 2u);
@@ -132,7 +135,8 @@ TEST(TriangleStrip, StripAndFanDecodeInGlOrder) {
 // A real CAD tessellation: every mesh of a STEP assembly, drawn exactly, at well under half
 // the list's indices.
 TEST(TriangleStrip, CadAssemblyMeshesAreDrawnExactlyAtUnderHalfTheIndices) {
-    const std::filesystem::path f = std::filesystem::path(CAD2SG_CORPUS_DIR) / "step/as1-oc-214-mat.stp";
+    const std::filesystem::path f =
+        std::filesystem::path(CAD2SG_CORPUS_DIR) / "step/as1-oc-214-mat.stp";
     if (!std::filesystem::exists(f)) GTEST_SKIP() << f << " not found";
     ImportOptions opt;
     ImportReport rep;
