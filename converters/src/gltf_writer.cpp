@@ -23,18 +23,14 @@
 #include <tiny_gltf.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <exception>
 #include <fstream>
 #include <limits>
 #include <map>
-#include <mutex>
 #include <span>
-#include <thread>
 #include <utility>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -44,6 +40,7 @@
 #include "cad2sg/converters/mesh_ops.h"
 #include "cad2sg/graph/atomic_file.h"
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/graph/parallel.h"
 #include "gltf_draco.h"
 
 namespace cad2sg {
@@ -399,7 +396,7 @@ private:
         int32_t material = 0;
         int mode = TINYGLTF_MODE_TRIANGLES;
     };
-    /// The indices one run draws with (absolute vertex ids) and how.
+    /// A run's indices after strip_run (absolute vertex ids) and how they draw.
     struct RunIndices {
         std::vector<uint32_t> idx;
         size_t triangles = 0;
@@ -468,16 +465,11 @@ private:
         return runs;
     }
 
-    /// A planned run's indices: the list as it is, or with `strips` a strip where that is
-    /// shorter (isolated triangles are not); triangles that draw nothing are dropped then.
-    static RunIndices run_indices(const Mesh& mesh, const Run& r, bool strips) {
+    /// A planned run as a strip where that is shorter than its list (isolated triangles are
+    /// not); otherwise its list, less the triangles that draw nothing.
+    static RunIndices strip_run(const Mesh& mesh, const Run& r) {
         RunIndices out;
         const uint32_t* src = mesh.indices.data() + r.offset;
-        if (!strips) {
-            out.idx.assign(src, src + r.count);
-            out.triangles = r.count / 3;
-            return out;
-        }
         std::vector<uint32_t> local(r.count);
         for (uint32_t k = 0; k < r.count; ++k) local[k] = src[k] - r.lo;
         StripResult st = triangle_strip(local, r.hi - r.lo + 1);
@@ -494,23 +486,30 @@ private:
         return out;
     }
 
-    /// The runs with their indices packed into the 16- and 32-bit arrays (empty runs go).
-    static IndexRuns assemble(std::vector<Run> runs, std::vector<RunIndices> idx) {
+    /// The runs with their indices packed into the 16- and 32-bit arrays: `stripped[k]` for
+    /// run k, or with `stripped` empty the mesh's own lists (runs without triangles go).
+    static IndexRuns assemble(const Mesh& mesh, std::vector<Run> runs,
+                              const std::vector<RunIndices>& stripped = {}) {
         IndexRuns out;
         for (size_t k = 0; k < runs.size(); ++k) {
             Run r = runs[k];
-            const RunIndices& ri = idx[k];
-            if (ri.triangles == 0) continue;
-            r.mode = ri.mode;
-            r.count = static_cast<uint32_t>(ri.idx.size());
+            std::span<const uint32_t> idx(mesh.indices.data() + r.offset, r.count);
+            size_t triangles = r.count / 3;
+            if (!stripped.empty()) {
+                idx = stripped[k].idx;
+                triangles = stripped[k].triangles;
+                r.mode = stripped[k].mode;
+            }
+            if (triangles == 0) continue;
+            r.count = static_cast<uint32_t>(idx.size());
             if (r.u16) {
                 r.offset = out.i16.size();
-                for (uint32_t v : ri.idx) out.i16.push_back(static_cast<uint16_t>(v - r.lo));
+                for (uint32_t v : idx) out.i16.push_back(static_cast<uint16_t>(v - r.lo));
             } else {
                 r.offset = out.i32.size();
-                out.i32.insert(out.i32.end(), ri.idx.begin(), ri.idx.end());
+                out.i32.insert(out.i32.end(), idx.begin(), idx.end());
             }
-            out.triangles += ri.triangles;
+            out.triangles += triangles;
             out.runs.push_back(r);
         }
         return out;
@@ -523,14 +522,6 @@ private:
             if (idx >= nv)
                 throw OutputError("mesh '" + mesh.name + "': index " + std::to_string(idx) +
                                   " out of range (" + std::to_string(nv) + " vertices)");
-    }
-
-    /// The index runs of one mesh, serially.
-    static IndexRuns prepare_indices(const Mesh& mesh, const GltfWriteOptions& opt) {
-        std::vector<Run> runs = plan_runs(mesh);
-        std::vector<RunIndices> idx;
-        for (const Run& r : runs) idx.push_back(run_indices(mesh, r, opt.strips));
-        return assemble(std::move(runs), std::move(idx));
     }
 
     /// With `strips` (0.1-0.2 s per million triangles): every run of every mesh at once, on
@@ -550,13 +541,13 @@ private:
         });
         std::vector<std::vector<RunIndices>> done(nm);
         for (size_t m = 0; m < nm; ++m) done[m].resize(plans[m].size());
-        parallel_for(jobs.size(), [&](size_t j) {
+        parallel_for(jobs.size(), 0, [&](size_t j) {
             const auto [m, k] = jobs[j];
-            done[m][k] = run_indices(scene_.meshes[m], plans[m][k], true);
+            done[m][k] = strip_run(scene_.meshes[m], plans[m][k]);
         });
         prepared_.resize(nm);
         for (size_t m = 0; m < nm; ++m)
-            prepared_[m] = assemble(std::move(plans[m]), std::move(done[m]));
+            prepared_[m] = assemble(scene_.meshes[m], std::move(plans[m]), done[m]);
     }
 
     void build_primitives(size_t mesh_id, MeshEntry& e) {
@@ -572,8 +563,8 @@ private:
             return;
         }
 
-        IndexRuns prepared =
-            prepared_.empty() ? prepare_indices(mesh, opt_) : std::move(prepared_[mesh_id]);
+        IndexRuns prepared = prepared_.empty() ? assemble(mesh, plan_runs(mesh))
+                                               : std::move(prepared_[mesh_id]);
         triangles_written_ += prepared.triangles;
         indices_written_ += prepared.i16.size() + prepared.i32.size();
         const std::vector<Run>& runs = prepared.runs;
@@ -720,37 +711,10 @@ private:
         return out;
     }
 
-    /// Calls f(i) for i in [0, n), spread over the cores; the first exception of a worker
-    /// is rethrown here (the others stop taking work).
-    template <class F>
-    static void parallel_for(size_t n, F&& f) {
-        const unsigned workers =
-            static_cast<unsigned>(std::min<size_t>(n, std::max(1u, std::thread::hardware_concurrency())));
-        std::atomic<size_t> next{0};
-        std::mutex error_mutex;
-        std::exception_ptr error;
-        auto work = [&] {
-            for (size_t i; (i = next++) < n;) {
-                try {
-                    f(i);
-                } catch (...) {
-                    std::lock_guard<std::mutex> g(error_mutex);
-                    if (!error) error = std::current_exception();
-                    next = n;
-                }
-            }
-        };
-        std::vector<std::thread> pool;
-        for (unsigned w = 1; w < workers; ++w) pool.emplace_back(work);
-        work();
-        for (auto& t : pool) t.join();
-        if (error) std::rethrow_exception(error);
-    }
-
     /// Encodes every mesh with Draco, the meshes spread over the cores.
     void encode_all_draco() {
         draco_.assign(scene_.meshes.size(), {});
-        parallel_for(scene_.meshes.size(),
+        parallel_for(scene_.meshes.size(), 0,
                      [&](size_t i) { draco_[i] = encode_draco_mesh(scene_.meshes[i], opt_); });
     }
 

@@ -153,6 +153,11 @@ private:
         });
         return found;
     }
+    /// The free triangle a strip position draws from its last two indices (u, v): it holds
+    /// u -> v at an even position, v -> u at an odd one.
+    uint32_t free_at(uint32_t u, uint32_t v, bool even, uint32_t trial) const {
+        return even ? free_with_edge(u, v, trial) : free_with_edge(v, u, trial);
+    }
     int free_neighbours(uint32_t t) const {
         const uint32_t* v = &tri_[3 * size_t(t)];
         int n = 0;
@@ -197,21 +202,15 @@ private:
             const size_t k = s.size() - 2 + shift;  // position of the next triangle
             const uint32_t p = s[s.size() - 2], q = s.back();
             const bool even = k % 2 == 0;
-            const uint32_t t = even ? free_with_edge(p, q, trial) : free_with_edge(q, p, trial);
+            const uint32_t t = free_at(p, q, even, trial);
             if (t == kFree) return;
             const uint32_t x = even ? third(t, p, q) : third(t, q, p);
             mark_[t] = trial;
             taken.push_back(t);
             // Next position k+1 with (q, x); if nothing is there but something is across
             // (p, x) at position k+2 (the same parity as k), swap: emit p, x.
-            const bool next_even = !even;
-            const bool plain = next_even ? free_with_edge(q, x, trial) != kFree
-                                         : free_with_edge(x, q, trial) != kFree;
-            if (!plain) {
-                const bool swapped = even ? free_with_edge(p, x, trial) != kFree
-                                          : free_with_edge(x, p, trial) != kFree;
-                if (swapped) s.push_back(p);
-            }
+            if (free_at(q, x, !even, trial) == kFree && free_at(p, x, even, trial) != kFree)
+                s.push_back(p);
             s.push_back(x);
         }
     }

@@ -36,6 +36,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "cad2sg/graph/parallel.h"
 #include "cad2sg/graph/errors.h"
 #include "obj_internal.h"
 #include "obj_parser.h"
@@ -107,36 +108,6 @@ inline Kw classify(const char* p, const char* le) {
 struct ChunkCounts {
     uint64_t lines = 0, v = 0, vt = 0, vn = 0;
 };
-
-template <class F>
-void parallel_for(size_t n, unsigned threads, F&& f) {
-    if (threads <= 1 || n <= 1) {
-        for (size_t i = 0; i < n; ++i) f(i);
-        return;
-    }
-    std::atomic<size_t> next{0};
-    std::exception_ptr error;
-    std::mutex mu;
-    auto work = [&] {
-        for (;;) {
-            const size_t i = next.fetch_add(1);
-            if (i >= n) return;
-            try {
-                f(i);
-            } catch (...) {
-                std::lock_guard lock(mu);
-                if (!error) error = std::current_exception();
-                next.store(n);
-            }
-        }
-    };
-    std::vector<std::thread> pool;
-    const size_t extra = std::min<size_t>(threads, n) - 1;
-    for (size_t t = 0; t < extra; ++t) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
-    if (error) std::rethrow_exception(error);
-}
 
 /// The start of the first logical line at or after `pos` (or `size`).
 uint64_t next_logical_start(std::string_view text, uint64_t pos) {

@@ -16,13 +16,12 @@
 #include <TopoDS_Iterator.hxx>
 #include <XSAlgo.hxx>
 
+#include "cad2sg/graph/parallel.h"
+
 #include <algorithm>
-#include <atomic>
 #include <chrono>
-#include <exception>
 #include <mutex>
 #include <numeric>
-#include <thread>
 #include <unordered_set>
 
 namespace cad2sg::detail {
@@ -195,29 +194,14 @@ HealedShapes ShapeHealingGuard::heal_deferred(unsigned threads) {
         std::unordered_map<const void*, TopoDS_Shape> faces;
     };
     std::vector<Healed> healed(rec.size());
-    std::atomic<size_t> next{0};
-    std::mutex failure_mutex;
-    std::exception_ptr failure;  // the first exception of a worker, rethrown here
-    auto work = [&] {
-        try {
-            for (size_t k; (k = next.fetch_add(1)) < order.size();)
-                for (size_t i : groups[order[k]])
-                    healed[i].result = light_heal(rec[i].shape, rec[i].precision,
-                                                  rec[i].max_tolerance, healed[i].faces);
-        } catch (...) {
-            next = order.size();  // the others stop after their current group
-            std::lock_guard<std::mutex> g(failure_mutex);
-            if (!failure) failure = std::current_exception();
-        }
-    };
     out.groups = groups.size();
     out.threads = static_cast<unsigned>(
         std::clamp<size_t>(threads, 1, std::max<size_t>(1, groups.size())));
-    std::vector<std::thread> pool;
-    for (unsigned t = 1; t < out.threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
-    if (failure) std::rethrow_exception(failure);
+    parallel_for(order.size(), out.threads, [&](size_t k) {
+        for (size_t i : groups[order[k]])
+            healed[i].result =
+                light_heal(rec[i].shape, rec[i].precision, rec[i].max_tolerance, healed[i].faces);
+    });
 
     for (size_t i = 0; i < rec.size(); ++i) {
         const TopoDS_Shape& result = healed[i].result;
