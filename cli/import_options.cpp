@@ -25,6 +25,12 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
                    "STEP: code page of non-ASCII names: auto (valid UTF-8 stays, else a guess "
                    "between CP1251 and CP1252), UTF8, CP1250..CP1258, iso8859-1..9, SJIS, GB, ...")
         ->default_val("auto");
+    cmd.add_option("--step-parser", opt.step_parser,
+                   "STEP text parser: cad2sg (several times faster, same model; a file with "
+                   "syntax errors or scopes goes to OpenCASCADE's) or occt (OpenCASCADE's "
+                   "always)")
+        ->default_val("cad2sg")
+        ->check(CLI::IsMember({"cad2sg", "occt"}));
     cmd.add_option("--shape-healing", opt.shape_healing,
                    "STEP/IGES shape healing: -1 auto (STEP: light, on all cores, redone in full "
                    "only if it gives no geometry; IGES: full), 0 off, 1 full (OpenCASCADE's, in "

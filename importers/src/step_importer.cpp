@@ -32,6 +32,7 @@
 #include "cad2sg/graph/errors.h"
 #include "occt_xde_scene.h"
 #include "registry.h"
+#include "step_part21.h"
 
 namespace cad2sg::detail {
 namespace {
@@ -259,12 +260,20 @@ private:
             reader.SetGDTMode(false);
             reader.SetMatMode(false);
             reader.SetViewMode(false);
+            const Handle(Part21Library) part21 = new Part21Library(opt.step_parser != "occt");
+            reader.ChangeReader().WS()->SetLibrary(part21);
             IFSelect_ReturnStatus st = IFSelect_RetFail;
             const auto tp = Clock::now();
             try {
                 st = reader.ReadFile(file.c_str());
                 report.stage_seconds["parse"] =
                     std::chrono::duration<double>(Clock::now() - tp).count();
+                if (!part21->refusal().empty()) throw InputError(file, part21->refusal());
+                if (!part21->fallback_reason().empty() && opt.step_parser != "occt") {
+                    spdlog::debug("{}: read by OpenCASCADE's STEP parser ({})", file,
+                                  part21->fallback_reason());
+                    ++report.counts["step_parser_fallbacks"];
+                }
             } catch (const Standard_Failure& e) {
                 throw InputError(file, fmt::format("STEP reader failed: {}",
                                                    e.GetMessageString()));

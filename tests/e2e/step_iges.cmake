@@ -155,6 +155,7 @@ set(_si_bad
   "truncated|${_si_out}/bad/truncated.stp|truncated: no END-ISO-10303-21"
   "garbage|${_si_out}/bad/garbage.stp|not a STEP file"
   "nogeometry|${_si_out}/bad/nogeometry.stp|no geometry"
+  "scope|${_si_out}/bad/scope.stp|line 8: a STEP scope"
   "truncated_iges|${_si_out}/bad/truncated.igs|truncated: no Terminate section")
 foreach(entry ${_si_bad})
   string(REPLACE "|" ";" _p "${entry}")

@@ -448,6 +448,13 @@ def main():
             "FILE_NAME('x','2024-01-01',(''),(''),'','','');\n"
             "FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n"
             "#1=CARTESIAN_POINT('',(0.,0.,0.));\nENDSEC;\nEND-ISO-10303-21;\n")
+        # A scope (Part 21's &SCOPE ... ENDSCOPE): OpenCASCADE 7.6's parser aborts on it.
+        open(os.path.join(path, "scope.stp"), "w").write(
+            "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n"
+            "FILE_NAME('x','2024-01-01',(''),(''),'','','');\n"
+            "FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n"
+            "#1=&SCOPE\n#2=CARTESIAN_POINT('',(0.,0.,0.));\nENDSCOPE\n"
+            "CARTESIAN_POINT('',(1.,0.,0.));\nENDSEC;\nEND-ISO-10303-21;\n")
         ig = open(os.path.join(cad2sg, "iges", "BIGES.igs"), "rb").read()
         open(os.path.join(path, "truncated.igs"), "wb").write(ig[: len(ig) // 2])
         print("ok made bad inputs in " + path)

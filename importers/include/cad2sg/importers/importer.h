@@ -34,6 +34,10 @@ struct ImportOptions {
     /// stays UTF-8; otherwise a guess between CP1251 and CP1252), or an OpenCASCADE
     /// read.step.codepage name ("UTF8", "CP1251", "CP1252", "iso8859-5", ...).
     std::string step_codepage;
+    /// STEP: the Part 21 text parser. "cad2sg" (default): cad2sg's own, several times faster
+    /// than OpenCASCADE's flex/bison one and building the same model; files it does not
+    /// take (syntax errors, scopes, ...) go to OpenCASCADE's. "occt": OpenCASCADE's always.
+    std::string step_parser = "cad2sg";
     /// Shape healing (ShapeFix after transfer): -1 auto (STEP: light, i.e. without the costly
     /// self-intersection and small-geometry repairs, run after the transfer on all cores and
     /// read again with full healing only if it gives no geometry; IGES: full), 0 off, 1 full
