@@ -1,17 +1,25 @@
 // cad2sg's Part 21 parser against OpenCASCADE's: the same records, and for every file the
 // same StepData model (every entity written back as text, every check message), or a fallback
 // to OpenCASCADE's parser that leaves the result OpenCASCADE's.
-#include <gtest/gtest.h>
-
 #include <Interface_Check.hxx>
 #include <Interface_ReportEntity.hxx>
 #include <STEPControl_Reader.hxx>
 #include <StepData_StepWriter.hxx>
+#include <StepData_UndefinedEntity.hxx>
+#include <Standard_Failure.hxx>
 #include <XSControl_WorkSession.hxx>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <new>
 #include <fstream>
+#include <iterator>
+#include <random>
 #include <sstream>
 #include <string>
+#include <string_view>
 
 #include "../src/step_part21.h"
 
@@ -37,18 +45,30 @@ void add_check(std::ostream& out, const char* what, const Handle(Interface_Check
 
 /// What a model holds, as text: each entity's type, every check (global and per entity) and,
 /// if `deep`, the file OpenCASCADE writes back from it (header and every entity with every
-/// parameter; its writer loops on some models of damaged files, hence shallow for those).
+/// parameter). Its writer allocates without end on some models holding entities it could not
+/// read (unknown types, damaged files): those get the types and checks only ("shallow").
 std::string dump(const Handle(Interface_InterfaceModel) & model, bool deep) {
     const Handle(StepData_StepModel) sm = Handle(StepData_StepModel)::DownCast(model);
     if (sm.IsNull()) return "<no model>";
     std::ostringstream out;
     out << "entities " << sm->NbEntities() << "\n";
-    for (int i = 1; i <= sm->NbEntities(); ++i)
+    for (int i = 1; i <= sm->NbEntities(); ++i) {
         out << i << " " << sm->Value(i)->DynamicType()->Name() << "\n";
+        if (sm->Value(i)->IsKind(STANDARD_TYPE(StepData_UndefinedEntity)))
+            deep = false;
+    }
     if (deep) {
-        StepData_StepWriter writer(sm);
-        writer.SendModel(step_protocol());
-        writer.Print(out);
+        try {  // under a memory limit (ulimit -v), the writer's runaway ends in an exception
+            StepData_StepWriter writer(sm);
+            writer.SendModel(step_protocol());
+            writer.Print(out);
+        } catch (const Standard_Failure&) {
+            out << "writer failed\n";
+        } catch (const std::bad_alloc&) {
+            out << "writer failed\n";
+        }
+    } else {
+        out << "shallow\n";
     }
     add_check(out, "global", sm->GlobalCheck());
     for (int i = 1; i <= sm->NbEntities(); ++i) {
@@ -215,6 +235,8 @@ TEST_F(Part21Text, SameModelAsOpenCascadeOnEveryTokenKind) {
                       "#11=!MY_OWN_TYPE(1,((2,3),()),'x');\n"
                       "#12=PROPERTY_DEFINITION('',$,*);\n" +
                       kTail);
+    // A user-defined type (an entity OpenCASCADE keeps as undefined: types and checks).
+    expect_same_model("user_type", kHead + "#1=!MY_OWN_TYPE(1,((2,3),()),'x');\n" + kTail);
     // References to missing entities: the same unresolved-reference checks.
     expect_same_model("unresolved", kHead +
                                         "#1=LINE('',#2,#99);\n#2=CARTESIAN_POINT('',(0.,"
@@ -263,7 +285,7 @@ TEST_F(Part21Text, ScopesAreRefusedNotHandedToOpenCascade) {
 TEST(Part21Corpus, EveryStepFileGivesOpenCascadesModel) {
     const fs::path dir = fs::path(CAD2SG_CORPUS_DIR) / "step";
     if (!fs::is_directory(dir)) GTEST_SKIP() << "no corpus at " << dir;
-    int compared = 0, fallbacks = 0;
+    int compared = 0, fallbacks = 0, shallow = 0;
     for (const auto& e : fs::directory_iterator(dir)) {
         const fs::path p = e.path();
         // OpenCASCADE's own parser is quadratic on the long index lists of AP242
@@ -277,6 +299,7 @@ TEST(Part21Corpus, EveryStepFileGivesOpenCascadesModel) {
         EXPECT_EQ(ours.status, occt.status) << name;
         EXPECT_EQ(ours.model, occt.model)
             << name << ": " << first_difference(occt.model, ours.model);
+        if (ours.model.find("\nshallow\n") != std::string::npos) ++shallow;
         if (!ours.fallback.empty()) {
             ++fallbacks;
             // Only the corrupted file has syntax errors.
@@ -286,4 +309,57 @@ TEST(Part21Corpus, EveryStepFileGivesOpenCascadesModel) {
     }
     EXPECT_GE(compared, 15);
     EXPECT_LE(fallbacks, 1);
+    // bug32314_corrupted, and two files with entity types OpenCASCADE does not know.
+    EXPECT_LE(shallow, 3) << "of " << compared << " compared parameter by parameter";
+}
+
+// Random edits of real files, made of the characters the scanner's rules turn on: whenever
+// cad2sg's parser takes the edited text, OpenCASCADE's builds the same model from it. (A
+// declined text goes to OpenCASCADE's parser as it is, so only accepted ones can differ.)
+// CAD2SG_PART21_MUTATIONS sets the number of edits (a longer hunt than the default; run it
+// under `ulimit -v 4000000`: OpenCASCADE's writer allocates without end on some models).
+TEST_F(Part21Text, RandomEditsOfRealFilesGiveTheSameModelWhenTaken) {
+    const fs::path src = fs::path(CAD2SG_CORPUS_DIR) / "step" / "bug28414_bug_toroidal_surface.stp";
+    if (!fs::exists(src)) GTEST_SKIP() << "no corpus file " << src;
+    std::ifstream in(src, std::ios::binary);
+    const std::string original((std::istreambuf_iterator<char>(in)),
+                               std::istreambuf_iterator<char>());
+    int edits = 300;
+    if (const char* n = std::getenv("CAD2SG_PART21_MUTATIONS")) edits = std::atoi(n);
+    static constexpr std::string_view kAlphabet = "'\"(),;=#$*.!&/-+ \t\r\n0123456789EeTFAZ_x";
+    std::mt19937 rng(20261216);
+    int taken = 0, deep = 0;
+    for (int i = 0; i < edits; ++i) {
+        std::string text = original;
+        const int changes = 1 + static_cast<int>(rng() % 3);
+        for (int c = 0; c < changes; ++c) {
+            const size_t at = rng() % text.size();
+            const char ch = kAlphabet[rng() % kAlphabet.size()];
+            switch (rng() % 3) {
+                case 0: text[at] = ch; break;
+                case 1: text.insert(text.begin() + static_cast<std::ptrdiff_t>(at), ch); break;
+                default: text.erase(at, 1 + rng() % 4); break;
+            }
+        }
+        std::string why;
+        if (!parse_part21(text, why)) continue;  // declined: OpenCASCADE's parser reads it
+        ++taken;
+        const fs::path p = write("edit", text);
+        const Read occt = read_occt(p, true), ours = read_cad2sg(p, true);
+        // An entity name defined twice: OpenCASCADE's loader then reads uninitialised memory
+        // (StepData_StepReaderData::SetEntityNumbers, valgrind) and the unresolved references
+        // it reports vary from run to run, whichever parser ran.
+        if (occt.model.find("Ident defined SEVERAL TIMES") != std::string::npos) continue;
+        ASSERT_EQ(ours.fallback, "");
+        ASSERT_EQ(ours.status, occt.status) << "edit " << i;
+        ASSERT_EQ(ours.model, occt.model)
+            << "edit " << i << ": " << first_difference(occt.model, ours.model);
+        if (ours.model.find("\nshallow\n") == std::string::npos) ++deep;
+    }
+    // Many edits leave a file readable (inside strings, numbers, blanks); most of those are
+    // compared parameter by parameter (not those that made a type name unknown).
+    EXPECT_GT(taken, edits / 5);
+    EXPECT_GT(deep, taken / 2);
+    std::printf("%d edits, %d taken by cad2sg's parser, %d compared parameter by parameter\n",
+                edits, taken, deep);
 }
