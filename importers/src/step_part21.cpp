@@ -1,18 +1,20 @@
 #include "step_part21.h"
 
-#include <fmt/format.h>
-
 #include <Interface_Check.hxx>
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
 #include <StepData_FileRecognizer.hxx>
 #include <StepData_StepReaderData.hxx>
 #include <StepData_StepReaderTool.hxx>
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <string_view>
 
 namespace cad2sg::detail {
 
@@ -523,7 +525,8 @@ std::optional<Part21Records> parse_part21(const std::string& text, std::string& 
     // The scanner reads up to the terminating NUL past a token's end. Token texts go to one
     // arena: each is a distinct piece of the file plus its NUL.
     Part21Records out;
-    auto arena = std::make_unique<char[]>(2 * text.size() + 16);
+    // Not zeroed: the pages past what the tokens use are never touched.
+    std::unique_ptr<char[]> arena(new char[2 * text.size() + 16]);
     Scanner scan(text.c_str(), text.size(), arena.get());
     out.texts.push_back(std::move(arena));
     RecordBuilder build(out);
