@@ -10,10 +10,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cstring>
+#include <strings.h>
 #include <fstream>
-#include <iterator>
 #include <string_view>
 
 namespace cad2sg::detail {
@@ -37,13 +36,8 @@ constexpr const char* kScopeRefusal =
 
 /// Offset of the first "&SCOPE" (any case) in `text`, or npos.
 size_t find_scope(const std::string& text) {
-    for (size_t p = text.find('&'); p != std::string::npos; p = text.find('&', p + 1)) {
-        static constexpr std::string_view kw = "SCOPE";
-        size_t i = 0;
-        while (i < kw.size() && std::toupper(static_cast<unsigned char>(text[p + 1 + i])) == kw[i])
-            ++i;
-        if (i == kw.size()) return p;
-    }
+    for (size_t p = text.find('&'); p != std::string::npos; p = text.find('&', p + 1))
+        if (strncasecmp(text.c_str() + p + 1, "SCOPE", 5) == 0) return p;  // stops at the NUL
     return std::string::npos;
 }
 
@@ -131,8 +125,7 @@ public:
                 case '!':
                     return user_type();
                 case '&':
-                    if (find_scope(std::string(s_ + p_, std::min<size_t>(n_ - p_, 6))) == 0)
-                        throw Decline{p_, kScopeRefusal, true};
+                    if (keyword(p_ + 1, "SCOPE") > 0) refuse_scope();
                     decline("a '&' outside a string");
                 default:
                     break;
@@ -144,9 +137,10 @@ public:
     }
 
     [[noreturn]] void decline(std::string what) const { throw Decline{p_, std::move(what)}; }
-    [[nodiscard]] size_t position() const { return p_; }
 
 private:
+    [[noreturn]] void refuse_scope() const { throw Decline{p_, kScopeRefusal, true}; }
+
     const char* keep(size_t from, size_t len) {
         char* t = out_;
         std::memcpy(t, s_ + from, len);
@@ -291,7 +285,7 @@ private:
             return take(Tok::end_iso);
         }
         if (best == iso) return take(Tok::step);
-        if (best == endscope) throw Decline{p_, kScopeRefusal, true};
+        if (best == endscope) refuse_scope();
         Token t{Tok::type, Interface_ParamMisc, keep(p, type)};
         p_ += type;
         return t;
@@ -346,10 +340,10 @@ public:
         ++num_sub_;
     }
     void new_arg(Interface_ParamType type, const char* text) {
-        stack_[depth_ - 1].args.push_back({type == Interface_ParamSub ? sub_arg_ : text, type});
+        stack_[depth_ - 1].args.push_back({text, type});
     }
     /// The last closed list as a parameter of the one it is in.
-    void new_sub_arg() { new_arg(Interface_ParamSub, nullptr); }
+    void new_sub_arg() { new_arg(Interface_ParamSub, sub_arg_); }
     void new_entity() {
         Open& top = stack_[--depth_];
         Part21Records::Record r;
@@ -362,7 +356,6 @@ public:
         sub_arg_ = top.ident;
     }
     void final_of_head() { out_.header_records = static_cast<int>(out_.records.size()); }
-    [[nodiscard]] size_t depth() const { return depth_; }
 
 private:
     struct Open {
@@ -579,10 +572,11 @@ Standard_Integer Part21Library::ReadFile(const Standard_CString name,
     if (step_protocol.IsNull()) return 1;
     std::string text;
     {
-        std::ifstream in(name, std::ios::binary);
+        std::ifstream in(name, std::ios::binary | std::ios::ate);
         if (!in) return -1;  // as StepFile_Read: the file could not be opened
-        text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-        if (in.bad()) return -1;
+        text.resize(static_cast<size_t>(in.tellg()));
+        in.seekg(0);
+        if (!in.read(text.data(), static_cast<std::streamsize>(text.size()))) return -1;
     }
     auto refuse = [&](std::string why) {
         refusal_ = std::move(why);

@@ -21,6 +21,8 @@
 #include <string>
 #include <string_view>
 
+#include <unistd.h>
+
 #include "../src/step_part21.h"
 
 using namespace cad2sg::detail;
@@ -120,7 +122,8 @@ std::string first_difference(const std::string& a, const std::string& b) {
 class Part21Text : public ::testing::Test {
 protected:
     fs::path write(const std::string& name, const std::string& text) {
-        const fs::path p = fs::temp_directory_path() / ("cad2sg_part21_" + name + ".stp");
+        const fs::path p = fs::temp_directory_path() /
+                           ("cad2sg_part21_" + std::to_string(::getpid()) + "_" + name + ".stp");
         std::ofstream(p, std::ios::binary) << text;
         files_.push_back(p);
         return p;
