@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cad2sg/importers/importer.h"
+#include "cad2sg/importers/info.h"
 #include "command.h"
 
 namespace cad2sg::cli {
@@ -22,17 +23,10 @@ int run_info(InfoArgs& a, CLI::App& cmd) {
     ImportReport rep;
     Scene s = import_file(a.file, a.opt, rep);
     const SceneStats st = compute_stats(s);
-    nlohmann::json j = stats_json(st);
-    j["file"] = a.file;
-    j["import"] = import_report_json(rep);
-    if (j["import"].contains("brep_bounds")) j["brep_bounds"] = j["import"]["brep_bounds"];
-    j["skipped"] = s.notes;
+    // The JSON document comes from the importers' library, as Python's Scene.stats() does.
+    nlohmann::json j = nlohmann::json::parse(info_json_text(s, rep, a.file, a.validate));
     std::vector<std::string> problems;
-    if (a.validate) {
-        problems = s.validate();
-        j["valid"] = problems.empty();
-        j["problems"] = problems;
-    }
+    if (a.validate) problems = j["problems"].get<std::vector<std::string>>();
     if (a.json) {
         std::cout << j.dump(2) << "\n";
     } else {

@@ -25,7 +25,7 @@ bool register_command(std::string name, std::string description, CommandSetup se
 std::vector<CommandInfo>& commands();
 
 /// The scene summary used by `info` and the main job (keys: nodes, parts, meshes,
-/// triangles, max_depth, bounds{min,max}, ...).
+/// triangles, max_depth, bounds{min,max}, ...): cad2sg::stats_json_text (importers/info.h).
 nlohmann::json stats_json(const SceneStats& st);
 
 /// A progress printer for stderr: prints only when stderr is a terminal and the work has

@@ -9,6 +9,7 @@
 
 #include "cad2sg/graph/atomic_file.h"
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/importers/info.h"
 #include "command.h"
 
 namespace cad2sg::cli {
@@ -23,31 +24,7 @@ bool register_command(std::string name, std::string description, CommandSetup se
     return true;
 }
 
-nlohmann::json stats_json(const SceneStats& st) {
-    nlohmann::json j;
-    j["nodes"] = st.nodes;
-    j["groups"] = st.groups;
-    j["transforms"] = st.transforms;
-    j["parts"] = st.parts;
-    j["instances"] = st.parts;
-    j["instanced_parts"] = st.instanced_parts;
-    j["meshes"] = st.meshes;
-    j["shared_meshes"] = st.shared_meshes;
-    j["materials"] = st.materials;
-    j["triangles"] = st.triangles;
-    j["unique_triangles"] = st.unique_triangles;
-    j["vertices"] = st.vertices;
-    j["primitives"] = st.primitives;
-    j["max_depth"] = st.max_depth;
-    j["nodes_per_level"] = st.nodes_per_level;
-    if (st.bounds.empty()) {
-        j["bounds"] = nullptr;
-    } else {
-        j["bounds"] = {{"min", {st.bounds.min.x, st.bounds.min.y, st.bounds.min.z}},
-                       {"max", {st.bounds.max.x, st.bounds.max.y, st.bounds.max.z}}};
-    }
-    return j;
-}
+nlohmann::json stats_json(const SceneStats& st) { return nlohmann::json::parse(stats_json_text(st)); }
 
 ProgressFn make_progress(bool enabled) {
     if (!enabled || !::isatty(STDERR_FILENO)) return {};

@@ -4,6 +4,7 @@
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/converters/gltf_writer.h"
 #include "cad2sg/importers/importer.h"
+#include "cad2sg/importers/info.h"
 #include "command.h"
 
 namespace cad2sg::cli {
@@ -117,23 +118,7 @@ std::string quantize_summary(const GltfWriteReport& w) {
 }
 
 nlohmann::json import_report_json(const ImportReport& r) {
-    nlohmann::json j;
-    j["format"] = r.format;
-    j["unit"] = r.unit;
-    j["unit_to_metre"] = r.unit_to_metre;
-    j["warnings"] = r.warnings;
-    j["counts"] = r.counts;
-    j["read_seconds"] = r.read_seconds;
-    j["tessellate_seconds"] = r.tessellate_seconds;
-    if (!r.stage_seconds.empty()) j["stage_seconds"] = r.stage_seconds;
-    if (r.deviation_samples > 0)
-        j["deviation"] = {{"max_m", r.deviation_max},
-                          {"rms_m", r.deviation_rms},
-                          {"samples", r.deviation_samples}};
-    if (!r.brep_bounds.empty())
-        j["brep_bounds"] = {{"min", {r.brep_bounds.min.x, r.brep_bounds.min.y, r.brep_bounds.min.z}},
-                            {"max", {r.brep_bounds.max.x, r.brep_bounds.max.y, r.brep_bounds.max.z}}};
-    return j;
+    return nlohmann::json::parse(import_report_json_text(r));
 }
 
 }  // namespace cad2sg::cli

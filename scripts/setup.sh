@@ -19,6 +19,8 @@ PACKAGES=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
+  # packaging (CPack DEB: dpkg-shlibdeps derives Depends) and the Python module
+  dpkg-dev pybind11-dev python3-dev
   clang libclang-rt-14-dev
   # stock baselines for the benchmarks
   occt-draw libocct-draw-dev assimp-utils libassimp-dev
