@@ -105,7 +105,8 @@ set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME cad2sg)
 set(CPACK_PACKAGE_VENDOR "cad2sg")
 set(CPACK_PACKAGE_CONTACT "cad2sg maintainers <cad2sg@localhost>")
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "CAD assemblies (STEP, IGES, OBJ, glTF) into scene graphs and glTF")
+# No CPACK_PACKAGE_DESCRIPTION_SUMMARY: CPackDeb would put it before every package's own
+# synopsis; each CPACK_DEBIAN_<COMPONENT>_DESCRIPTION starts with its synopsis line.
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_STRIP_FILES ON)
@@ -123,16 +124,20 @@ set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "https://example.invalid/cad2sg")
 
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME cad2sg)
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SECTION science)
-set(CPACK_COMPONENT_RUNTIME_DESCRIPTION
-    "CAD assemblies into render-ready scene graphs\n cad2sg reads STEP, IGES, OBJ and glTF assemblies, writes glTF 2.0 with one node per part\n instance, restructures scene graphs and renders headless (EGL) to study occlusion culling.")
+# libepoxy opens libEGL and libGL with dlopen (headless rendering), which dpkg-shlibdeps cannot
+# see; Mesa's llvmpipe driver (libgl1-mesa-dri) is what renders on a node without a GPU.
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS "libegl1, libgl1")
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_RECOMMENDS "libgl1-mesa-dri")
+set(CPACK_DEBIAN_RUNTIME_DESCRIPTION
+    "CAD assemblies into render-ready scene graphs\ncad2sg reads STEP, IGES, OBJ and glTF assemblies, writes glTF 2.0 with one node per part\ninstance, restructures scene graphs and renders headless (EGL) to study occlusion culling.")
 
 set(CPACK_DEBIAN_PYTHON_PACKAGE_NAME python3-cad2sg)
 set(CPACK_DEBIAN_PYTHON_PACKAGE_SECTION python)
 # The extension is built for one CPython minor version (its file name says which).
 set(CPACK_DEBIAN_PYTHON_PACKAGE_DEPENDS
     "python3 (>= ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}~), python3 (<< ${Python3_VERSION_MAJOR}.${CAD2SG_PYTHON_NEXT_MINOR}), cad2sg (= ${PROJECT_VERSION})")
-set(CPACK_COMPONENT_PYTHON_DESCRIPTION
-    "Python bindings of cad2sg\n import_file() into a Scene with stats(), nodes, bounds and per-level counts;\n restructure, glTF output and headless culling benchmarks from Python.")
+set(CPACK_DEBIAN_PYTHON_DESCRIPTION
+    "Python bindings of cad2sg\nimport_file() into a Scene with stats(), nodes, bounds and per-level counts;\nrestructure, glTF output and headless culling benchmarks from Python.")
 
 set(CPACK_DEBIAN_DEV_PACKAGE_NAME cad2sg-dev)
 set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
@@ -141,6 +146,6 @@ set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
 # tools); tests/package builds a consumer with exactly these.
 set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
     "cad2sg (= ${PROJECT_VERSION}), cmake (>= 3.25), pkg-config, libglm-dev, libspdlog-dev, libfmt-dev, nlohmann-json3-dev, libocct-data-exchange-dev, libocct-modeling-data-dev, libocct-modeling-algorithms-dev, libocct-ocaf-dev, libocct-visualization-dev, libocct-foundation-dev, libtbb-dev, libopenmesh-dev, libdraco-dev, libeigen3-dev, libtinygltf-dev, libstb-dev, libtinyobjloader-dev, libfast-float-dev, libepoxy-dev, libegl-dev, libglfw3-dev")
-set(CPACK_COMPONENT_DEV_DESCRIPTION
-    "cad2sg libraries and headers for C++ projects\n find_package(cad2sg) gives cad2sg::graph, importers, converters, samples and render.")
+set(CPACK_DEBIAN_DEV_DESCRIPTION
+    "cad2sg libraries and headers for C++ projects\nfind_package(cad2sg) gives cad2sg::graph, importers, converters, samples and render\n(static archives; the Depends are the -dev packages of their dependencies).")
 include(CPack)

@@ -175,11 +175,21 @@ def needed_packages(elf):
     for line in run(["ldd", elf]).stdout.splitlines():
         parts = line.split()
         if len(parts) >= 3 and parts[0] in needed and parts[1] == "=>":
-            paths.append(os.path.realpath(parts[2]))
-    pkgs = set()
-    r = run(["dpkg", "-S"] + paths)
-    for line in r.stdout.splitlines():
-        pkgs.add(line.split(":", 1)[0])
+            paths.append(parts[2])
+    pkgs = {}
+    for p in paths:
+        # usrmerge: dpkg may know the file under /lib or under /usr/lib
+        real = os.path.realpath(p)
+        for cand in dict.fromkeys([p, real, real.replace("/usr/lib/", "/lib/", 1)]):
+            r = subprocess.run(["dpkg", "-S", cand], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+            if r.returncode == 0:
+                pkg = r.stdout.split(":", 1)[0]
+                q = subprocess.run(["dpkg-query", "-W", "-f=${Provides}", pkg], stdout=subprocess.PIPE, text=True)
+                provides = {x.strip().split(" ")[0] for x in q.stdout.split(",") if x.strip()}
+                pkgs[pkg] = provides
+                break
+        else:
+            pkgs["<no package owns %s>" % p] = set()
     return needed, pkgs
 
 
@@ -211,10 +221,14 @@ def cmd_deb(build, work, python):
     dep_names = {d.strip().split(" ")[0] for d in depends.replace("|", ",").split(",") if d.strip()}
     needed, pkgs = needed_packages(os.path.join(build, "cli/cad2sg"))
     check(len(needed) > 10 and len(pkgs) > 5, f"the executable needs Debian libraries: {sorted(needed)}")
-    missing = sorted(p for p in pkgs if p not in dep_names)
+    # a library's package, or a name it Provides (libspdlog1.10 provides libspdlog1.10-fmt9)
+    missing = sorted(p for p, provides in pkgs.items() if p not in dep_names and not provides & dep_names)
     check(not missing, f"Depends names the package of every NEEDED library; missing {missing}")
     check(any(d.startswith("libocct-") for d in dep_names), "Depends has OpenCASCADE's runtime packages")
     check(not any(d.endswith("-dev") for d in dep_names), "runtime Depends has no -dev package")
+    # Loaded with dlopen by libepoxy, so invisible to dpkg-shlibdeps: listed in Install.cmake.
+    check({"libegl1", "libgl1"} <= dep_names, "Depends has the GL libraries libepoxy loads at run time")
+    check("libgl1-mesa-dri" in deb_field(deb, "Recommends"), "Recommends the llvmpipe driver")
     files = deb_files(deb)
     for f in ("./usr/bin/cad2sg", "./usr/share/cad2sg/samples/gearbox.step"):
         check(f in files, f"cad2sg.deb holds {f}")
