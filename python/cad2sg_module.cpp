@@ -409,7 +409,7 @@ PYBIND11_MODULE(cad2sg, m) {
         .def("bench", [](const PyScene& p, const std::string& path, int frames,
                          std::vector<std::string> culls, int width, int height, int warmup_frames,
                          bool compare_to_none, bool gl_face_culling, bool render,
-                         const fs::path& images_dir, int egl_device, const std::string& up) {
+                         const std::string& images_dir, int egl_device, const std::string& up) {
                  if (frames < 1) throw UsageError("frames must be at least 1");
                  if (width < 1 || height < 1 || width > 16384 || height > 16384)
                      throw UsageError("width and height must be 1..16384");
@@ -424,7 +424,8 @@ PYBIND11_MODULE(cad2sg, m) {
                  bo.compare_to_none = compare_to_none;
                  bo.gl_face_culling = gl_face_culling;
                  bo.render = render;
-                 bo.images_dir = images_dir;
+                 // A string, not a path: pybind11 turns an empty default path into '.'.
+                 bo.images_dir = images_dir.empty() ? fs::path() : fs::path(images_dir);
                  bo.egl_device = egl_device;
                  glm::dvec3 upv = p.s().up_axis == UpAxis::Z ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
                  if (up == "x") upv = {1, 0, 0};
@@ -443,7 +444,7 @@ PYBIND11_MODULE(cad2sg, m) {
              py::arg("culls") = std::vector<std::string>{"vfc"}, py::arg("width") = 1024,
              py::arg("height") = 768, py::arg("warmup_frames") = 2,
              py::arg("compare_to_none") = false, py::arg("gl_face_culling") = true,
-             py::arg("render") = true, py::arg("images_dir") = fs::path(),
+             py::arg("render") = true, py::arg("images_dir") = std::string(),
              py::arg("egl_device") = -1, py::arg("up") = "auto",
              "Renders headless (EGL) along a camera path ('orbit', 'zoom', 'walk' or a keyframe "
              "JSON file) once per culling pipeline in `culls`; returns the figures of "

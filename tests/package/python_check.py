@@ -125,9 +125,10 @@ def cli_error_line(exe, *args):
 
 
 def main():
-    exe, corpus_step, work = sys.argv[1:4]
+    exe, corpus_step, work = (os.path.abspath(a) for a in sys.argv[1:4])
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
+    os.chdir(work)  # an output written to the working folder by mistake shows up here
 
     # 1. A corpus file and the bundled sample, against `cad2sg info --json`.
     s, expected = compare_with_info(exe, corpus_step, "corpus")
@@ -240,6 +241,7 @@ def main():
                       f"bench {mine['cull']}: parts/triangles per frame equal the CLI's")
                 check(mine["frame_ms"]["count"] == 4 and mine["frame_ms"]["mean"] > 0, f"bench {mine['cull']}: timed")
             check(r["runs"][0]["parts"]["mean"] == expected["parts"], "no culling draws every part")
+            check(not os.path.exists("none") and not os.path.exists("vfc"), "no images written unasked")
             print(f"bench: {[(x['cull'], round(x['mean_fps'], 1)) for x in r['runs']]}")
 
     if failures:
