@@ -21,6 +21,16 @@ if(CAD2SG_PYTHON_MODULE)
   set(_pk_python ${Python3_EXECUTABLE})
 endif()
 
+# `cad2sg data`: the build tree's mirror of the run-time data; a missing file is exit 2 naming it.
+add_test(NAME package_data_dir COMMAND $<TARGET_FILE:cad2sg> data samples/gearbox.step)
+set_tests_properties(package_data_dir PROPERTIES LABELS "e2e;package"
+  PASS_REGULAR_EXPRESSION "^${CMAKE_BINARY_DIR}/share/cad2sg/samples/gearbox.step\n$")
+add_test(NAME package_data_missing COMMAND $<TARGET_FILE:cad2sg> data samples/none.step)
+set_tests_properties(package_data_missing PROPERTIES LABELS "e2e;package" WILL_FAIL TRUE)
+add_test(NAME package_data_missing_message COMMAND $<TARGET_FILE:cad2sg> data samples/none.step)
+set_tests_properties(package_data_missing_message PROPERTIES LABELS "e2e;package"
+  PASS_REGULAR_EXPRESSION "error: .*samples/none.step: no such file in cad2sg's data folder")
+
 add_test(NAME package_install
          COMMAND ${_pk_python} ${_pk_dir}/package_check.py install ${CMAKE_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${_pk_out}/install ${_pk_step} ${_pk_python})

@@ -212,7 +212,9 @@ def cmd_deb(build, work, python):
         check(deb_field(deb, "Version") == version, f"{name}: Version {deb_field(deb, 'Version')} == {version}")
         check(deb_field(deb, "Architecture") == arch, f"{name}: Architecture {arch}")
         check(deb_field(deb, "Maintainer") != "", f"{name}: Maintainer set")
-        check(deb_field(deb, "Description") != "", f"{name}: Description set")
+        synopsis = deb_field(deb, "Description").splitlines()
+        check(synopsis and "built using CMake" not in synopsis[0] and len(synopsis) > 1,
+              f"{name}: Description with its own synopsis and a body: {synopsis[:1]}")
 
     # Runtime: Depends derived from the executable's libraries.
     deb = debs["cad2sg"]
