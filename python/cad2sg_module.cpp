@@ -119,7 +119,7 @@ ImportOptions make_import_options(std::optional<double> deflection, double angul
     return o;
 }
 
-PyScene import(const fs::path& path, const ImportOptions& opt) {
+PyScene import_scene(const fs::path& path, const ImportOptions& opt) {
     PyScene r;
     r.file = path.string();
     {
@@ -465,7 +465,7 @@ PYBIND11_MODULE(cad2sg, m) {
               const ImportOptions o = make_import_options(
                   deflection, angular, relative, strict, obj_groups, threads, step_codepage,
                   step_parser, shape_healing, mesh_algo, brep_bounds, measure_deviation);
-              return import(path, o);
+              return import_scene(path, o);
           },
           py::arg("path"), py::kw_only(), py::arg("deflection") = py::none(),
           py::arg("angular") = 20.0, py::arg("relative") = py::none(), py::arg("strict") = false,
