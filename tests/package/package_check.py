@@ -176,20 +176,28 @@ def needed_packages(elf):
         parts = line.split()
         if len(parts) >= 3 and parts[0] in needed and parts[1] == "=>":
             paths.append(parts[2])
-    pkgs = {}
+    # One dpkg -S for every candidate name (usrmerge: dpkg may know a file under /lib or /usr/lib).
+    cands = {}
     for p in paths:
-        # usrmerge: dpkg may know the file under /lib or under /usr/lib
         real = os.path.realpath(p)
-        for cand in dict.fromkeys([p, real, real.replace("/usr/lib/", "/lib/", 1)]):
-            r = subprocess.run(["dpkg", "-S", cand], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-            if r.returncode == 0:
-                pkg = r.stdout.split(":", 1)[0]
-                q = subprocess.run(["dpkg-query", "-W", "-f=${Provides}", pkg], stdout=subprocess.PIPE, text=True)
-                provides = {x.strip().split(" ")[0] for x in q.stdout.split(",") if x.strip()}
-                pkgs[pkg] = provides
-                break
-        else:
-            pkgs["<no package owns %s>" % p] = set()
+        cands[p] = list(dict.fromkeys([p, real, real.replace("/usr/lib/", "/lib/", 1)]))
+    r = subprocess.run(["dpkg", "-S"] + sorted({c for cs in cands.values() for c in cs}),
+                       stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    owner = {}
+    for line in r.stdout.splitlines():
+        pkg, _, path = line.partition(": ")
+        owner[path.strip()] = pkg.split(":", 1)[0]
+    pkgs = {}
+    for p, cs in cands.items():
+        found = [owner[c] for c in cs if c in owner]
+        pkgs[found[0] if found else "<no package owns %s>" % p] = set()
+    real_pkgs = [k for k in pkgs if not k.startswith("<")]
+    q = subprocess.run(["dpkg-query", "-W", "-f=${Package}\t${Provides}\n"] + real_pkgs,
+                       stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    for line in q.stdout.splitlines():
+        name, _, provides = line.partition("\t")
+        if name in pkgs:
+            pkgs[name] = {x.strip().split(" ")[0] for x in provides.split(",") if x.strip()}
     return needed, pkgs
 
 
