@@ -21,10 +21,11 @@ namespace {
 /// with MADV_DONTNEED (safe for an unmodified private file mapping: a later access re-reads
 /// them from the page cache), so the mapping adds little to peak resident memory.
 class MappedFile {
-public:
+  public:
     MappedFile(const std::filesystem::path& path, const std::string& file) {
         fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-        if (fd_ < 0) throw InputError(file, std::string("cannot open file: ") + std::strerror(errno));
+        if (fd_ < 0)
+            throw InputError(file, std::string("cannot open file: ") + std::strerror(errno));
         struct stat st {};
         if (::fstat(fd_, &st) != 0) {
             ::close(fd_);
@@ -56,14 +57,14 @@ public:
         if (hi > lo) ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
     }
 
-private:
+  private:
     int fd_ = -1;
     const char* data_ = nullptr;
     size_t size_ = 0;
 };
 
 class ObjImporter final : public Importer {
-public:
+  public:
     [[nodiscard]] std::string_view format() const override { return "OBJ"; }
     [[nodiscard]] std::vector<std::string> extensions() const override { return {".obj"}; }
     /// OBJ has no magic number: never claim a file by content (the extension decides).

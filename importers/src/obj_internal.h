@@ -29,9 +29,15 @@ struct Attributes {
 struct ChunkFaces {
     std::vector<uint32_t> face_start{0};
     std::vector<uint32_t> corner_v, corner_vt, corner_vn;
-    [[nodiscard]] uint32_t face_count() const { return static_cast<uint32_t>(face_start.size() - 1); }
-    [[nodiscard]] uint32_t vt(uint32_t c) const { return c < corner_vt.size() ? corner_vt[c] : kNone; }
-    [[nodiscard]] uint32_t vn(uint32_t c) const { return c < corner_vn.size() ? corner_vn[c] : kNone; }
+    [[nodiscard]] uint32_t face_count() const {
+        return static_cast<uint32_t>(face_start.size() - 1);
+    }
+    [[nodiscard]] uint32_t vt(uint32_t c) const {
+        return c < corner_vt.size() ? corner_vt[c] : kNone;
+    }
+    [[nodiscard]] uint32_t vn(uint32_t c) const {
+        return c < corner_vn.size() ? corner_vn[c] : kNone;
+    }
     void release() { *this = ChunkFaces{}; }  ///< frees the memory
 };
 

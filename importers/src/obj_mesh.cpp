@@ -176,7 +176,7 @@ inline bool compact_range(uint32_t lo, uint32_t hi, size_t count) {
 /// are chained from an array indexed by position: corners of neighbouring triangles share
 /// positions, so lookups stay in cache. Otherwise an open-addressing hash table.
 class WeldTable {
-public:
+  public:
     WeldTable(uint32_t vmin, uint32_t vmax, size_t corners)
         : vmin_(vmin), by_position_(compact_range(vmin, vmax, corners)) {
         if (by_position_) {
@@ -211,7 +211,7 @@ public:
         }
     }
 
-private:
+  private:
     void rehash(size_t want, const std::vector<VertexKey>* keys = nullptr) {
         size_t cap = 64;
         while (cap < want) cap *= 2;
@@ -311,7 +311,7 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
     constexpr uint32_t kGenerated = 0x80000000u;
     int64_t zero_normals = 0;
     size_t missing = 0;
-    uint32_t vmin = kNone, vmax = 0;  // positions of the corners that need a normal
+    uint32_t vmin = kNone, vmax = 0;        // positions of the corners that need a normal
     uint32_t all_min = kNone, all_max = 0;  // positions of all corners
     for (Corner& k : tc) {
         all_min = std::min(all_min, k.v);
@@ -391,7 +391,8 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
                     }
                 }
                 if (!hit) {
-                    local_clusters.push_back({glm::dvec3(0.0), static_cast<uint32_t>(gen_normal.size())});
+                    local_clusters.push_back(
+                        {glm::dvec3(0.0), static_cast<uint32_t>(gen_normal.size())});
                     gen_normal.emplace_back(0.0);
                     hit = &local_clusters.back();
                 }
@@ -457,7 +458,9 @@ PartOutput build_part(const PartInput& part, const std::vector<ChunkFaces>& chun
         const float* T = attr.texcoords.get();
         for (size_t i = 0; i < nv; ++i) {
             const uint32_t t = keys[i].vt;
-            mesh.texcoords[i] = t == kNone ? glm::vec2(0.0f) : glm::vec2(T[2 * size_t(t)], 1.0f - T[2 * size_t(t) + 1]);
+            mesh.texcoords[i] = t == kNone
+                                    ? glm::vec2(0.0f)
+                                    : glm::vec2(T[2 * size_t(t)], 1.0f - T[2 * size_t(t) + 1]);
         }
     }
     if (attr.colors) {

@@ -28,11 +28,15 @@ struct RawMaterial {
 Material finish(const RawMaterial& r) {
     Material m;
     m.name = r.name;
-    if (r.kd) m.base_color = *r.kd;
-    else if (r.ka) m.base_color = *r.ka;
+    if (r.kd)
+        m.base_color = *r.kd;
+    else if (r.ka)
+        m.base_color = *r.ka;
     m.base_color = glm::clamp(m.base_color, glm::vec3(0.0f), glm::vec3(1.0f));
-    if (r.d) m.opacity = *r.d;
-    else if (r.tr) m.opacity = 1.0f - *r.tr;
+    if (r.d)
+        m.opacity = *r.d;
+    else if (r.tr)
+        m.opacity = 1.0f - *r.tr;
     m.opacity = std::clamp(m.opacity, 0.0f, 1.0f);
     if (r.pr) {
         m.roughness = *r.pr;
@@ -47,8 +51,10 @@ Material finish(const RawMaterial& r) {
 }
 
 std::string_view trim(std::string_view s) {
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r'))
+        s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+        s.remove_suffix(1);
     return s;
 }
 
@@ -101,31 +107,43 @@ std::vector<Material> parse_mtl(std::string_view text, const std::string& file,
         float v[3] = {0, 0, 0};
         auto color = [&](std::optional<glm::vec3>& dst) {
             const int n = parse_numbers(rest, v, 3);
-            if (n == 1) dst = glm::vec3(v[0]);
-            else if (n == 3) dst = glm::vec3(v[0], v[1], v[2]);
+            if (n == 1)
+                dst = glm::vec3(v[0]);
+            else if (n == 3)
+                dst = glm::vec3(v[0], v[1], v[2]);
             else if (bad++ == 0)
                 report.warn(file + ": line " + std::to_string(line) + ": unreadable colour '" +
                             std::string(l.substr(0, 64)) + "' ignored");
         };
         auto scalar = [&](std::optional<float>& dst) {
-            if (parse_numbers(rest, v, 1) == 1) dst = v[0];
+            if (parse_numbers(rest, v, 1) == 1)
+                dst = v[0];
             else if (bad++ == 0)
                 report.warn(file + ": line " + std::to_string(line) + ": unreadable value '" +
                             std::string(l.substr(0, 64)) + "' ignored");
         };
-        if (key == "Kd") color(cur->kd);
-        else if (key == "Ka") color(cur->ka);
-        else if (key == "Ks") color(cur->ks);
-        else if (key == "Ns") scalar(cur->ns);
-        else if (key == "d") scalar(cur->d);
-        else if (key == "Tr") scalar(cur->tr);
-        else if (key == "Pr") scalar(cur->pr);
-        else if (key == "Pm") scalar(cur->pm);
+        if (key == "Kd")
+            color(cur->kd);
+        else if (key == "Ka")
+            color(cur->ka);
+        else if (key == "Ks")
+            color(cur->ks);
+        else if (key == "Ns")
+            scalar(cur->ns);
+        else if (key == "d")
+            scalar(cur->d);
+        else if (key == "Tr")
+            scalar(cur->tr);
+        else if (key == "Pr")
+            scalar(cur->pr);
+        else if (key == "Pm")
+            scalar(cur->pm);
         // Everything else (illum, Ke, Ni, map_*, ...) has no place in Material yet.
     }
     if (cur) out.push_back(finish(*cur));
     if (bad > 1)
-        report.warn(file + ": " + std::to_string(bad - 1) + " more unreadable MTL value(s) ignored");
+        report.warn(file + ": " + std::to_string(bad - 1) +
+                    " more unreadable MTL value(s) ignored");
     return out;
 }
 

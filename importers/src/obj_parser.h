@@ -13,10 +13,9 @@
 // Limits: byte offsets and line numbers are 64-bit (files over 4 GiB); vertex, normal and
 // texture-coordinate counts must stay below 2^32 - 1 each (a ~40 GB file), and one part's
 // mesh below 2^32 indices (Mesh uses uint32 indices).
-#include <glm/glm.hpp>
-
 #include <cstdint>
 #include <functional>
+#include <glm/glm.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -55,8 +54,8 @@ struct ReadOptions {
 /// with split_groups), each part one indexed Mesh stored relative to its box centre, the
 /// offset in the node's transform. `file` names the file in messages and counts go to
 /// `report`. Throws InputError("file", "line N: ...") for fatal problems (see above).
-[[nodiscard]] Scene read_obj(std::string_view text, const std::string& file,
-                             const ReadOptions& opt, ImportReport& report);
+[[nodiscard]] Scene read_obj(std::string_view text, const std::string& file, const ReadOptions& opt,
+                             ImportReport& report);
 
 /// The materials of an MTL file in file order, mapped to PBR metallic-roughness:
 /// base colour = Kd (Ka when Kd is absent), opacity = d (or 1 - Tr), roughness from the

@@ -4,25 +4,24 @@
 #include <BRep_Tool.hxx>
 #include <Geom_Surface.hxx>
 #include <Message_ProgressRange.hxx>
+#include <ShapeBuild_ReShape.hxx>
 #include <ShapeFix_Face.hxx>
 #include <ShapeFix_Shape.hxx>
 #include <ShapeFix_Solid.hxx>
 #include <ShapeFix_Wire.hxx>
-#include <ShapeBuild_ReShape.hxx>
 #include <Standard_ErrorHandler.hxx>
 #include <Standard_Failure.hxx>
 #include <TopExp_Explorer.hxx>
 #include <TopoDS.hxx>
 #include <TopoDS_Iterator.hxx>
 #include <XSAlgo.hxx>
-
-#include "cad2sg/graph/parallel.h"
-
 #include <algorithm>
 #include <chrono>
 #include <mutex>
 #include <numeric>
 #include <unordered_set>
+
+#include "cad2sg/graph/parallel.h"
 
 namespace cad2sg::detail {
 
@@ -30,10 +29,10 @@ namespace {
 
 /// XSAlgo container whose shape processing returns the transferred shape as is.
 class NoHealingContainer : public XSAlgo_AlgoContainer {
-public:
+  public:
     TopoDS_Shape ProcessShape(const TopoDS_Shape& shape, const Standard_Real, const Standard_Real,
                               const Standard_CString, const Standard_CString,
-                              Handle(Standard_Transient)&, const Message_ProgressRange&,
+                              Handle(Standard_Transient) &, const Message_ProgressRange&,
                               const Standard_Boolean) const override {
         return shape;
     }
@@ -93,7 +92,7 @@ TopoDS_Shape light_heal(const TopoDS_Shape& shape, double prec, double max_tol,
 
 /// Records every shape the transfer would heal; the healing runs later (heal_deferred).
 class DeferredHealingContainer : public XSAlgo_AlgoContainer {
-public:
+  public:
     struct Recorded {
         TopoDS_Shape shape;
         double precision;
@@ -102,9 +101,8 @@ public:
 
     TopoDS_Shape ProcessShape(const TopoDS_Shape& shape, const Standard_Real prec,
                               const Standard_Real max_tol, const Standard_CString,
-                              const Standard_CString, Handle(Standard_Transient)&,
-                              const Message_ProgressRange&,
-                              const Standard_Boolean) const override {
+                              const Standard_CString, Handle(Standard_Transient) &,
+                              const Message_ProgressRange&, const Standard_Boolean) const override {
         if (shape.IsNull()) return shape;
         std::lock_guard<std::mutex> g(mutex_);
         if (seen_.emplace(shape.TShape().get()).second) recorded_.push_back({shape, prec, max_tol});
@@ -117,7 +115,7 @@ public:
         return std::move(recorded_);
     }
 
-private:
+  private:
     mutable std::mutex mutex_;
     mutable std::vector<Recorded> recorded_;
     mutable std::unordered_set<const void*> seen_;
@@ -195,8 +193,8 @@ HealedShapes ShapeHealingGuard::heal_deferred(unsigned threads) {
     };
     std::vector<Healed> healed(rec.size());
     out.groups = groups.size();
-    out.threads = static_cast<unsigned>(
-        std::clamp<size_t>(threads, 1, std::max<size_t>(1, groups.size())));
+    out.threads =
+        static_cast<unsigned>(std::clamp<size_t>(threads, 1, std::max<size_t>(1, groups.size())));
     parallel_for(order.size(), out.threads, [&](size_t k) {
         for (size_t i : groups[order[k]])
             healed[i].result =

@@ -10,7 +10,6 @@
 #include <Standard_Handle.hxx>
 #include <TopoDS_Shape.hxx>
 #include <XSAlgo_AlgoContainer.hxx>
-
 #include <functional>
 #include <memory>
 #include <unordered_map>
@@ -20,7 +19,7 @@ namespace cad2sg::detail {
 
 /// The result of a deferred light healing: what each recorded shape (and face) became.
 class HealedShapes {
-public:
+  public:
     /// `s` with every healed shape in it replaced by its healed version (location and
     /// orientation of `s` kept); `s` itself where nothing in it was healed.
     [[nodiscard]] TopoDS_Shape apply(const TopoDS_Shape& s) const;
@@ -35,7 +34,7 @@ public:
     unsigned threads = 0;
     double seconds = 0.0;
 
-private:
+  private:
     friend class ShapeHealingGuard;
     struct Item {
         TopoDS_Shape original;  ///< as the transfer gave it
@@ -53,7 +52,7 @@ class DeferredHealingContainer;
 /// (`heal` false); restores the previous container after. Use under an OcctMessageCapture
 /// (the container is process-wide).
 class ShapeHealingGuard {
-public:
+  public:
     explicit ShapeHealingGuard(bool heal, bool light = false);
     ~ShapeHealingGuard();
     ShapeHealingGuard(const ShapeHealingGuard&) = delete;
@@ -63,7 +62,7 @@ public:
     /// Empty otherwise. Call once, after the transfer.
     [[nodiscard]] HealedShapes heal_deferred(unsigned threads);
 
-private:
+  private:
     Handle(XSAlgo_AlgoContainer) saved_;
     Handle(DeferredHealingContainer) deferred_;
 };
