@@ -9,15 +9,19 @@
 namespace cad2sg::cli {
 
 void add_import_options(CLI::App& cmd, ImportOptions& opt) {
-    cmd.add_option("--deflection", opt.linear_deflection,
-                   "Linear tessellation deflection: absolute in model units, or with --relative a "
-                   "fraction of each part's size (default: relative 0.001)")
+    // --deflection and --relative are resolved into opt.linear_deflection by
+    // finish_import_options (together: the flag decides what the value means).
+    cmd.add_option_function<double>(
+           "--deflection", [&opt](double v) { opt.linear_deflection.value = v; },
+           "Linear tessellation deflection: absolute in model units, or with --relative a "
+           "fraction of each part's size (default: relative 0.001)")
         ->check(CLI::PositiveNumber);
     cmd.add_option("--angular", opt.angular_deflection_deg,
                    "Angular tessellation deflection in degrees")
         ->default_val(20.0)
         ->check(CLI::Range(0.1, 90.0));
-    cmd.add_flag("--relative", opt.relative, "Deflection is relative to each part's bounding-box diagonal");
+    cmd.add_flag("--relative")->description(
+        "Deflection is relative to each part's bounding-box diagonal");
     cmd.add_flag("--strict", opt.strict, "Fail on recoverable problems (warnings)");
     cmd.add_flag("--obj-groups", opt.obj_groups, "OBJ: one part per 'g' group instead of per 'o'");
     cmd.add_option("--threads", opt.threads, "Worker threads (default: all cores)");
@@ -31,11 +35,17 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
                    "always)")
         ->default_val("cad2sg")
         ->check(CLI::IsMember({"cad2sg", "occt"}));
-    cmd.add_option("--shape-healing", opt.shape_healing,
-                   "STEP/IGES shape healing: -1 auto (STEP: light, on all cores, redone in full "
-                   "only if it gives no geometry; IGES: full), 0 off, 1 full (OpenCASCADE's, in "
-                   "the transfer), 2 light")
-        ->default_val(-1)
+    cmd.add_option_function<int>(
+           "--shape-healing",
+           [&opt](int v) {
+               constexpr ShapeHealing kModes[] = {ShapeHealing::Auto, ShapeHealing::Off,
+                                                  ShapeHealing::Full, ShapeHealing::Light};
+               opt.shape_healing = kModes[v + 1];
+           },
+           "STEP/IGES shape healing: -1 auto (STEP: light, on all cores, redone in full "
+           "only if it gives no geometry; IGES: full), 0 off, 1 full (OpenCASCADE's, in "
+           "the transfer), 2 light")
+        ->default_str("-1")
         ->check(CLI::Range(-1, 2));
     cmd.add_option("--mesh-algo", opt.mesh_algo,
                    "STEP/IGES 2D mesher of BRepMesh: delabella (faster; faces it leaves bare or "
@@ -49,14 +59,16 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
 }
 
 void finish_import_options(ImportOptions& opt, const CLI::App& cmd) {
-    const bool rel_flag = cmd.count("--relative") > 0;
-    if (opt.linear_deflection <= 0.0) {
-        opt.linear_deflection = 0.001;
-        opt.relative = true;
-    } else {
-        opt.relative = rel_flag;
-        if (opt.relative && opt.linear_deflection >= 1.0)
+    // The one place the command line's deflection is decided; the default is
+    // ImportOptions'.
+    if (cmd.count("--deflection") == 0) {
+        opt.linear_deflection = Deflection{};
+    } else if (cmd.count("--relative") > 0) {
+        if (opt.linear_deflection.value >= 1.0)
             throw UsageError("--relative deflection must be a fraction below 1 (e.g. 0.001)");
+        opt.linear_deflection = Deflection::relative(opt.linear_deflection.value);
+    } else {
+        opt.linear_deflection = Deflection::absolute(opt.linear_deflection.value);
     }
 }
 

@@ -20,8 +20,8 @@ using test::coincident_scene;
 using test::same_mesh_world_multiset;
 
 std::vector<std::string> all_specs() {
-    return {"original", "flat", "depth:1", "depth:2", "depth:3", "depth:6", "octree:1",
-            "octree:2", "octree:4",  "octree:8", "octree",  "bvh"};
+    return {"original", "flat",     "depth:1",  "depth:2",  "depth:3", "depth:6",
+            "octree:1", "octree:2", "octree:4", "octree:8", "octree",  "bvh"};
 }
 
 uint32_t max_depth(const Scene& s) {
@@ -287,13 +287,14 @@ TEST(Restructure, RejectsInvalidStructure) {
 TEST(RestructureCorpus, AssembliesKeepWhatTheyDraw) {
     const std::filesystem::path dir = CAD2SG_CORPUS_DIR;
     size_t tried = 0;
-    for (const char* f : {"step/as1-oc-214-mat.stp", "step/as1_motor.step", "step/bug24283_spheres.stp"}) {
+    for (const char* f :
+         {"step/as1-oc-214-mat.stp", "step/as1_motor.step", "step/bug24283_spheres.stp"}) {
         const auto path = dir / f;
         if (!std::filesystem::exists(path)) continue;
         Scene in;
         try {
             ImportOptions opt;
-            opt.linear_deflection = 0.01;
+            opt.linear_deflection = Deflection::relative(0.01);
             ImportReport rep;
             in = import_file(path, opt, rep);
         } catch (const std::exception& e) {

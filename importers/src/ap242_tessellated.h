@@ -4,22 +4,18 @@
 /// COMPLEX_TRIANGULATED_SURFACE_SET with their COORDINATES_LIST, grouped by TESSELLATED_SOLID /
 /// TESSELLATED_SHELL), which OpenCASCADE 7.6's reader does not transfer. Plain C++: an
 /// ISO 10303-21 DATA-section indexer plus a bounds-checked parameter cursor; no OpenCASCADE.
+/// Whether a file holds tessellated geometry is a fact of the read stage (StepFile in
+/// step_file.h); this reader takes the text from there (or from any caller's memory).
 #include <cstdint>
-#include <filesystem>
+#include <string>
 
 #include "cad2sg/importers/importer.h"
 
 namespace cad2sg::detail {
 
 struct Ap242Tessellated {
-    /// True if the file's text holds any tessellated face or surface-set entity.
-    [[nodiscard]] static bool contains_tessellation(const std::filesystem::path& path);
-
-    /// True if the file's text holds B-rep topology or wireframe sets OpenCASCADE transfers
-    /// (ADVANCED_FACE, FACE_SURFACE, face bounds, loops, GEOMETRIC_(CURVE_)SET).
-    [[nodiscard]] static bool contains_brep(const std::filesystem::path& path);
-
-    /// Reads the tessellated items of `path` into a Scene:
+    /// Reads the tessellated items of `text` (a whole STEP file, from memory: a StepFile's
+    /// text, or a fuzzer's bytes; `name` names it in messages) into a Scene:
     /// * one Geometry node per TESSELLATED_SOLID / TESSELLATED_SHELL, one per representation
     ///   for faces listed directly in a (tessellated) shape representation, one for faces no
     ///   one groups; parts of a product (SHAPE_DEFINITION_REPRESENTATION -> ... -> PRODUCT)
@@ -33,13 +29,13 @@ struct Ap242Tessellated {
     /// Fills `report` (unit, read/build seconds, counts "tessellated_faces",
     /// "tessellated_triangles", ...). Throws InputError naming the file and the entity #id on
     /// malformed text or references, NoGeometry-style InputError when no triangle results.
-    [[nodiscard]] static Scene read(const std::filesystem::path& path,
+    [[nodiscard]] static Scene read(const std::string& name, const std::string& text,
                                     double fallback_unit_to_metre, ImportReport& report);
 
     /// Number of tessellated parts `read` would make (solids, shells, loose face groups),
     /// without building meshes: for files whose B-rep OpenCASCADE reads (those win). 0 when
     /// there is none or the text is unreadable (never throws InputError).
-    [[nodiscard]] static int64_t count_items(const std::filesystem::path& path);
+    [[nodiscard]] static int64_t count_items(const std::string& name, const std::string& text);
 };
 
 }  // namespace cad2sg::detail

@@ -8,6 +8,11 @@
 // plain and Draco files, with one set of checks and one set of error messages; Draco payloads
 // go through draco::Decoder (never draco's GltfDecoder, trap 2).
 //
+// Size: about 1000 lines, over the ~600 of STYLE.md, kept in one file for now: the hostile-
+// input work (issue 17: uri confinement, count checks) is rewriting its checks, and a split
+// under it would only make that merge harder. Once it lands: the JSON and accessor checks,
+// the Draco path and the mapping to the Scene go to a file each.
+//
 // Mapping to the Scene:
 // * every scene's root nodes go under the Scene root; a file with one scene and one root node
 //   without a mesh and without a transform (what our writer emits) maps that node onto the
@@ -29,16 +34,16 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 
-#include <glm/gtc/matrix_transform.hpp>
-#include <glm/gtc/quaternion.hpp>
-#include <glm/gtc/type_ptr.hpp>
-
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/graph/vertex_normals.h"
 #include "registry.h"
 
 namespace cad2sg::detail {
@@ -99,9 +104,11 @@ std::optional<std::vector<unsigned char>> base64_decode(std::string_view in) {
 std::string percent_decode(std::string_view s) {
     std::string out;
     for (size_t i = 0; i < s.size(); ++i) {
-        if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
+        if (s[i] == '%' && i + 2 < s.size() &&
+            std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
             std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
-            out.push_back(static_cast<char>(std::stoi(std::string(s.substr(i + 1, 2)), nullptr, 16)));
+            out.push_back(
+                static_cast<char>(std::stoi(std::string(s.substr(i + 1, 2)), nullptr, 16)));
             i += 2;
         } else {
             out.push_back(s[i]);
@@ -113,7 +120,7 @@ std::string percent_decode(std::string_view s) {
 /// One parse of one file: owns the JSON, the buffers and the caches; every lookup throws
 /// InputError naming the file and the JSON path of the problem.
 class GltfReader {
-public:
+  public:
     explicit GltfReader(const std::filesystem::path& path) : path_(path), file_(path.string()) {}
 
     Scene read() {
@@ -132,16 +139,18 @@ public:
         return s;
     }
 
-private:
+  private:
     [[noreturn]] void fail(const std::string& what) const { throw InputError(file_, what); }
 
     // ---- JSON access with checks ---------------------------------------------------------
     const json& array_at(const char* key, int64_t index, const std::string& who) const {
         if (!doc_.contains(key) || !doc_[key].is_array() || index < 0 ||
             static_cast<size_t>(index) >= doc_[key].size())
-            fail(who + " refers to " + key + "[" + std::to_string(index) + "], which does not exist");
+            fail(who + " refers to " + key + "[" + std::to_string(index) +
+                 "], which does not exist");
         const json& v = doc_[key][static_cast<size_t>(index)];
-        if (!v.is_object()) fail(std::string(key) + "[" + std::to_string(index) + "] is not an object");
+        if (!v.is_object())
+            fail(std::string(key) + "[" + std::to_string(index) + "] is not an object");
         return v;
     }
     int64_t get_int(const json& o, const char* key, int64_t def, const std::string& who) const {
@@ -159,7 +168,8 @@ private:
                                     const std::string& who) const {
         if (!o.contains(key)) return {};
         const json& v = o[key];
-        if (!v.is_array() || v.size() != n) fail(who + "." + key + " must be " + std::to_string(n) + " numbers");
+        if (!v.is_array() || v.size() != n)
+            fail(who + "." + key + " must be " + std::to_string(n) + " numbers");
         std::vector<double> out;
         for (const json& x : v) {
             if (!x.is_number()) fail(who + "." + key + " must be numbers");
@@ -178,15 +188,18 @@ private:
         data_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
         std::string json_text;
         if (data_.size() >= 4 && read_u32(data_, 0) == kGlbMagic) {
-            if (data_.size() < 20) fail("truncated glb: " + std::to_string(data_.size()) + " bytes, no JSON chunk");
+            if (data_.size() < 20)
+                fail("truncated glb: " + std::to_string(data_.size()) + " bytes, no JSON chunk");
             const uint32_t version = read_u32(data_, 4), length = read_u32(data_, 8);
-            if (version != 2) fail("glb container version " + std::to_string(version) + " (only 2 is supported)");
+            if (version != 2)
+                fail("glb container version " + std::to_string(version) + " (only 2 is supported)");
             if (length > data_.size())
                 fail("truncated glb: header says " + std::to_string(length) + " bytes, file has " +
                      std::to_string(data_.size()));
             const uint32_t json_len = read_u32(data_, 12);
             if (read_u32(data_, 16) != kChunkJson) fail("glb: first chunk is not JSON");
-            if (uint64_t(20) + json_len > length) fail("truncated glb: JSON chunk runs past the end of the file");
+            if (uint64_t(20) + json_len > length)
+                fail("truncated glb: JSON chunk runs past the end of the file");
             json_text = data_.substr(20, json_len);
             const size_t bin_at = 20 + size_t(json_len);
             if (bin_at + 8 <= length) {
@@ -211,15 +224,18 @@ private:
     }
 
     void check_asset_and_extensions() {
-        if (!doc_.contains("asset") || !doc_["asset"].is_object()) fail("not glTF: no \"asset\" object");
+        if (!doc_.contains("asset") || !doc_["asset"].is_object())
+            fail("not glTF: no \"asset\" object");
         const std::string version = get_string(doc_["asset"], "version");
-        if (version.rfind("2.", 0) != 0) fail("glTF version '" + version + "' (only 2.x is supported)");
+        if (version.rfind("2.", 0) != 0)
+            fail("glTF version '" + version + "' (only 2.x is supported)");
         if (doc_.contains("extensionsRequired") && doc_["extensionsRequired"].is_array()) {
             for (const json& e : doc_["extensionsRequired"]) {
                 const std::string name = e.is_string() ? e.get<std::string>() : std::string("?");
                 // Geometry decoders we implement, and extensions that only change shading.
                 const bool ok = name == kDracoExt || name == "KHR_mesh_quantization" ||
-                                name.rfind("KHR_materials_", 0) == 0 || name == "KHR_texture_transform";
+                                name.rfind("KHR_materials_", 0) == 0 ||
+                                name == "KHR_texture_transform";
                 if (!ok) fail("requires glTF extension " + name + ", which is not supported");
             }
         }
@@ -244,7 +260,8 @@ private:
                 out.size = bin_size_;
             } else if (uri.rfind("data:", 0) == 0) {
                 const size_t comma = uri.find(',');
-                if (comma == std::string::npos || uri.substr(0, comma).find(";base64") == std::string::npos)
+                if (comma == std::string::npos ||
+                    uri.substr(0, comma).find(";base64") == std::string::npos)
                     fail(who + ": data URI is not base64");
                 auto bytes = base64_decode(std::string_view(uri).substr(comma + 1));
                 if (!bytes) fail(who + ": data URI holds invalid base64");
@@ -253,7 +270,8 @@ private:
                 out.size = owned_.back().size();
             } else {
                 const std::string rel = percent_decode(uri);
-                if (rel.find("://") != std::string::npos) fail(who + ": external URI " + uri + " is not a local file");
+                if (rel.find("://") != std::string::npos)
+                    fail(who + ": external URI " + uri + " is not a local file");
                 const std::filesystem::path p = path_.parent_path() / rel;
                 std::ifstream in(p, std::ios::binary);
                 if (!in) fail(who + ": cannot open buffer file " + p.string());
@@ -280,23 +298,33 @@ private:
         const std::string vw = "bufferViews[" + std::to_string(index) + "]";
         const json& v = array_at("bufferViews", index, who);
         const int64_t b = require_int(v, "buffer", vw);
-        if (b < 0 || static_cast<size_t>(b) >= buffers_.size()) fail(vw + " refers to missing buffer " + std::to_string(b));
+        if (b < 0 || static_cast<size_t>(b) >= buffers_.size())
+            fail(vw + " refers to missing buffer " + std::to_string(b));
         const int64_t off = get_int(v, "byteOffset", 0, vw), len = require_int(v, "byteLength", vw);
         const int64_t stride = get_int(v, "byteStride", 0, vw);
         const Buffer& buf = buffers_[static_cast<size_t>(b)];
-        if (off < 0 || len < 0 || stride < 0 || static_cast<uint64_t>(off) + static_cast<uint64_t>(len) > buf.size)
+        if (off < 0 || len < 0 || stride < 0 ||
+            static_cast<uint64_t>(off) + static_cast<uint64_t>(len) > buf.size)
             fail(vw + " (offset " + std::to_string(off) + ", length " + std::to_string(len) +
-                 ") lies outside buffer " + std::to_string(b) + " (" + std::to_string(buf.size) + " bytes)");
+                 ") lies outside buffer " + std::to_string(b) + " (" + std::to_string(buf.size) +
+                 " bytes)");
         return {buf.data + off, static_cast<size_t>(len), static_cast<size_t>(stride)};
     }
 
     // ---- accessors ---------------------------------------------------------------------------
     static int component_size(int64_t ct) {
         switch (ct) {
-            case 5120: case 5121: return 1;
-            case 5122: case 5123: return 2;
-            case 5125: case 5126: return 4;
-            default: return 0;
+            case 5120:
+            case 5121:
+                return 1;
+            case 5122:
+            case 5123:
+                return 2;
+            case 5125:
+            case 5126:
+                return 4;
+            default:
+                return 0;
         }
     }
     static int type_components(const std::string& t) {
@@ -313,8 +341,8 @@ private:
     /// bounds-checked against the buffer view.
     /// `first`/`take` read elements [first, first + take) counted from the accessor's first
     /// element (take < 0: to its end); a window may start before it, in the same view.
-    std::vector<double> read_accessor(int64_t index, int comps_wanted, bool as_index, size_t& count_out,
-                                      const std::string& who, int64_t first = 0,
+    std::vector<double> read_accessor(int64_t index, int comps_wanted, bool as_index,
+                                      size_t& count_out, const std::string& who, int64_t first = 0,
                                       int64_t take = -1) const {
         const std::string aw = "accessors[" + std::to_string(index) + "]";
         const json& a = array_at("accessors", index, who);
@@ -333,7 +361,8 @@ private:
                  " components are expected");
         if (full_count < 0) fail(aw + ": negative count");
         if (a.contains("sparse")) fail(aw + ": sparse accessors are not supported");
-        const bool normalized = a.contains("normalized") && a["normalized"].is_boolean() && a["normalized"].get<bool>();
+        const bool normalized =
+            a.contains("normalized") && a["normalized"].is_boolean() && a["normalized"].get<bool>();
         count_out = static_cast<size_t>(count);
         std::vector<double> out(count_out * size_t(comps), 0.0);
         if (!a.contains("bufferView")) return out;  // all zeros, as the spec says
@@ -346,8 +375,9 @@ private:
         if (count > 0) {
             const uint64_t end = uint64_t(off) + uint64_t(stride) * uint64_t(count - 1) + elem;
             if (end > v.size || stride < elem)
-                fail(aw + ": " + std::to_string(count) + " elements from offset " + std::to_string(off) +
-                     " run past the end of its buffer view (" + std::to_string(v.size) + " bytes)");
+                fail(aw + ": " + std::to_string(count) + " elements from offset " +
+                     std::to_string(off) + " run past the end of its buffer view (" +
+                     std::to_string(v.size) + " bytes)");
         }
         for (size_t i = 0; i < count_out; ++i) {
             const unsigned char* p = v.data + off + i * stride;
@@ -355,12 +385,42 @@ private:
                 const unsigned char* q = p + c * csize;
                 double x = 0;
                 switch (ct) {
-                    case 5120: { int8_t t; std::memcpy(&t, q, 1); x = normalized ? std::max(t / 127.0, -1.0) : t; break; }
-                    case 5121: { uint8_t t; std::memcpy(&t, q, 1); x = normalized ? t / 255.0 : t; break; }
-                    case 5122: { int16_t t; std::memcpy(&t, q, 2); x = normalized ? std::max(t / 32767.0, -1.0) : t; break; }
-                    case 5123: { uint16_t t; std::memcpy(&t, q, 2); x = normalized ? t / 65535.0 : t; break; }
-                    case 5125: { uint32_t t; std::memcpy(&t, q, 4); x = t; break; }
-                    case 5126: { float t; std::memcpy(&t, q, 4); x = t; break; }
+                    case 5120: {
+                        int8_t t;
+                        std::memcpy(&t, q, 1);
+                        x = normalized ? std::max(t / 127.0, -1.0) : t;
+                        break;
+                    }
+                    case 5121: {
+                        uint8_t t;
+                        std::memcpy(&t, q, 1);
+                        x = normalized ? t / 255.0 : t;
+                        break;
+                    }
+                    case 5122: {
+                        int16_t t;
+                        std::memcpy(&t, q, 2);
+                        x = normalized ? std::max(t / 32767.0, -1.0) : t;
+                        break;
+                    }
+                    case 5123: {
+                        uint16_t t;
+                        std::memcpy(&t, q, 2);
+                        x = normalized ? t / 65535.0 : t;
+                        break;
+                    }
+                    case 5125: {
+                        uint32_t t;
+                        std::memcpy(&t, q, 4);
+                        x = t;
+                        break;
+                    }
+                    case 5126: {
+                        float t;
+                        std::memcpy(&t, q, 4);
+                        x = t;
+                        break;
+                    }
                 }
                 if (as_index && ct == 5126) fail(aw + ": indices must be unsigned integers");
                 out[i * size_t(comps) + size_t(c)] = x;
@@ -421,7 +481,8 @@ private:
         k["a"] = prim.contains("attributes") ? prim["attributes"] : json();
         k["i"] = prim.contains("indices") ? prim["indices"] : json();
         k["m"] = prim.contains("mode") ? prim["mode"] : json();
-        if (prim.contains("extensions") && prim["extensions"].is_object() && prim["extensions"].contains(kDracoExt))
+        if (prim.contains("extensions") && prim["extensions"].is_object() &&
+            prim["extensions"].contains(kDracoExt))
             k["d"] = prim["extensions"][kDracoExt];
         return k.dump();
     }
@@ -436,12 +497,14 @@ private:
         if (auto it = mesh_refs_.find(index); it != mesh_refs_.end()) return it->second;
         const std::string mw = "meshes[" + std::to_string(index) + "]";
         const json& gm = array_at("meshes", index, who);
-        if (!gm.contains("primitives") || !gm["primitives"].is_array()) fail(mw + " has no primitives array");
+        if (!gm.contains("primitives") || !gm["primitives"].is_array())
+            fail(mw + " has no primitives array");
         std::string key;
         std::vector<int32_t> mats;
         for (size_t p = 0; p < gm["primitives"].size(); ++p) {
             const json& prim = gm["primitives"][p];
-            if (!prim.is_object()) fail(mw + ".primitives[" + std::to_string(p) + "] is not an object");
+            if (!prim.is_object())
+                fail(mw + ".primitives[" + std::to_string(p) + "] is not an object");
             key += geometry_key(prim) + "|";
             mats.push_back(scene_material(prim, mw + ".primitives[" + std::to_string(p) + "]"));
         }
@@ -450,8 +513,9 @@ private:
             // Same geometry as an earlier glTF mesh: share it; one uniform different material
             // becomes a node override (the writer's override variants), else a new mesh.
             const auto& [mesh_id, base_mats] = it->second;
-            const bool uniform = !mats.empty() && std::all_of(mats.begin(), mats.end(),
-                                                              [&](int32_t m) { return m == mats[0]; });
+            const bool uniform =
+                !mats.empty() &&
+                std::all_of(mats.begin(), mats.end(), [&](int32_t m) { return m == mats[0]; });
             if (mats == base_mats) {
                 ref.mesh = mesh_id;
             } else if (uniform && mats[0] >= 0) {
@@ -502,10 +566,10 @@ private:
             const int64_t off = a.contains("byteOffset") && a["byteOffset"].is_number_integer()
                                     ? a["byteOffset"].get<int64_t>()
                                     : 0;
-            int64_t stride = v.is_object() && v.contains("byteStride") &&
-                                     v["byteStride"].is_number_integer()
-                                 ? v["byteStride"].get<int64_t>()
-                                 : 0;
+            int64_t stride =
+                v.is_object() && v.contains("byteStride") && v["byteStride"].is_number_integer()
+                    ? v["byteStride"].get<int64_t>()
+                    : 0;
             if (stride == 0) stride = int64_t(csize) * comps;
             if (stride <= 0 || off < 0) return std::nullopt;
             const int64_t start = off / stride, count = a["count"].get<int64_t>();
@@ -597,7 +661,8 @@ private:
                 }
                 if (prim.contains("indices")) {
                     size_t n = 0;
-                    const auto idx = read_accessor(require_int(prim, "indices", pw), 1, true, n, pw);
+                    const auto idx =
+                        read_accessor(require_int(prim, "indices", pw), 1, true, n, pw);
                     for (double x : idx) {
                         if (x >= nv)
                             fail(pw + ": index " + std::to_string(uint64_t(x)) + " out of range (" +
@@ -638,7 +703,9 @@ private:
             if (!attrs.contains(name)) return false;
             size_t m = 0;
             const auto v = read_attribute(attrs, name, comps, m, pw, first, take);
-            if (m != n) fail(pw + ": " + name + " has " + std::to_string(m) + " elements, POSITION " + std::to_string(n));
+            if (m != n)
+                fail(pw + ": " + name + " has " + std::to_string(m) + " elements, POSITION " +
+                     std::to_string(n));
             for (size_t i = 0; i < m; ++i) push(&v[i * size_t(comps)]);
             return true;
         };
@@ -657,9 +724,12 @@ private:
             mesh.colors.emplace_back(float(d[0]), float(d[1]), float(d[2]), float(d[3]));
         });
         if (!has_n) missing_normals_ = true;
-        if (!has_t && !mesh.texcoords.empty()) mesh.texcoords.resize(mesh.positions.size(), glm::vec2(0.0f));
-        if (!has_c && !mesh.colors.empty()) mesh.colors.resize(mesh.positions.size(), glm::vec4(1.0f));
-        if (!has_n && !mesh.normals.empty()) mesh.normals.resize(mesh.positions.size(), glm::vec3(0.0f));
+        if (!has_t && !mesh.texcoords.empty())
+            mesh.texcoords.resize(mesh.positions.size(), glm::vec2(0.0f));
+        if (!has_c && !mesh.colors.empty())
+            mesh.colors.resize(mesh.positions.size(), glm::vec4(1.0f));
+        if (!has_n && !mesh.normals.empty())
+            mesh.normals.resize(mesh.positions.size(), glm::vec3(0.0f));
     }
     template <class V>
     static void pad(std::vector<V>& v, size_t to, const V& fill) {
@@ -676,15 +746,18 @@ private:
         db.Init(reinterpret_cast<const char*>(v.data), v.size);
         draco::Decoder dec;
         auto decoded = dec.DecodeMeshFromBuffer(&db);
-        if (!decoded.ok()) fail(ew + ": Draco decoding failed: " + decoded.status().error_msg_string());
+        if (!decoded.ok())
+            fail(ew + ": Draco decoding failed: " + decoded.status().error_msg_string());
         const std::unique_ptr<draco::Mesh> dm = std::move(decoded).value();
         const uint32_t np = dm->num_points();
         const auto base = static_cast<uint32_t>(mesh.positions.size());
         auto attribute = [&](const char* name) -> const draco::PointAttribute* {
             if (!ext["attributes"].contains(name)) return nullptr;
             const int64_t id = get_int(ext["attributes"], name, -1, ew + ".attributes");
-            const draco::PointAttribute* a = id >= 0 ? dm->GetAttributeByUniqueId(uint32_t(id)) : nullptr;
-            if (!a) fail(ew + ": Draco data has no attribute " + std::to_string(id) + " for " + name);
+            const draco::PointAttribute* a =
+                id >= 0 ? dm->GetAttributeByUniqueId(uint32_t(id)) : nullptr;
+            if (!a)
+                fail(ew + ": Draco data has no attribute " + std::to_string(id) + " for " + name);
             return a;
         };
         const draco::PointAttribute* pos = attribute("POSITION");
@@ -692,7 +765,10 @@ private:
         const draco::PointAttribute* nrm = attribute("NORMAL");
         const draco::PointAttribute* tex = attribute("TEXCOORD_0");
         const draco::PointAttribute* col = attribute("COLOR_0");
-        if (nrm) pad(mesh.normals, base, glm::vec3(0.0f)); else missing_normals_ = true;
+        if (nrm)
+            pad(mesh.normals, base, glm::vec3(0.0f));
+        else
+            missing_normals_ = true;
         if (tex) pad(mesh.texcoords, base, glm::vec2(0.0f));
         if (col) pad(mesh.colors, base, glm::vec4(1.0f));
         for (uint32_t i = 0; i < np; ++i) {
@@ -712,7 +788,8 @@ private:
             }
             if (col) {
                 glm::vec4 c(1.0f);
-                col->ConvertValue<float>(col->mapped_index(pi), int8_t(std::min<int>(4, col->num_components())), &c.x);
+                col->ConvertValue<float>(col->mapped_index(pi),
+                                         int8_t(std::min<int>(4, col->num_components())), &c.x);
                 mesh.colors.push_back(c);
             }
         }
@@ -737,15 +814,7 @@ private:
         if (nv == 0) return;
         if (missing_normals_ || mesh.normals.size() != nv) {
             std::vector<glm::vec3> acc(nv, glm::vec3(0.0f));
-            for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
-                const uint32_t a = mesh.indices[t], b = mesh.indices[t + 1], c = mesh.indices[t + 2];
-                // Cross product length = twice the area: the sum is area-weighted.
-                const glm::vec3 n = glm::cross(mesh.positions[b] - mesh.positions[a],
-                                               mesh.positions[c] - mesh.positions[a]);
-                acc[a] += n;
-                acc[b] += n;
-                acc[c] += n;
-            }
+            add_area_weighted_normals<glm::vec3>(mesh.positions, mesh.indices, acc);
             // Only vertices the file gave no normal receive generated ones.
             const bool had_some = mesh.normals.size() == nv;
             for (size_t i = 0; i < nv; ++i)
@@ -755,10 +824,7 @@ private:
                 }
             ++builder_.notes()["generated_normals"];
         }
-        for (glm::vec3& n : mesh.normals) {
-            const float l = glm::length(n);
-            n = l > 0.0f && std::isfinite(l) ? n / l : glm::vec3(0, 0, 1);
-        }
+        for (glm::vec3& n : mesh.normals) n = unit_normal_or_up(n);
         missing_normals_ = false;
         mesh.compute_bounds();
     }
@@ -776,20 +842,24 @@ private:
         if (!s.empty()) out = glm::scale(out, glm::dvec3(s[0], s[1], s[2]));
         for (int c = 0; c < 4; ++c)
             for (int k = 0; k < 4; ++k)
-                if (!std::isfinite(out[c][k])) fail(who + ": transform holds NaN or infinite values");
+                if (!std::isfinite(out[c][k]))
+                    fail(who + ": transform holds NaN or infinite values");
         return out;
     }
 
     void build_nodes() {
-        const size_t node_count = doc_.contains("nodes") && doc_["nodes"].is_array() ? doc_["nodes"].size() : 0;
+        const size_t node_count =
+            doc_.contains("nodes") && doc_["nodes"].is_array() ? doc_["nodes"].size() : 0;
         std::vector<int64_t> roots;
         if (doc_.contains("scenes") && doc_["scenes"].is_array() && !doc_["scenes"].empty()) {
             for (size_t s = 0; s < doc_["scenes"].size(); ++s) {
                 const json& sc = doc_["scenes"][s];
                 if (!sc.is_object() || !sc.contains("nodes")) continue;
-                if (!sc["nodes"].is_array()) fail("scenes[" + std::to_string(s) + "].nodes is not an array");
+                if (!sc["nodes"].is_array())
+                    fail("scenes[" + std::to_string(s) + "].nodes is not an array");
                 for (const json& r : sc["nodes"]) {
-                    if (!r.is_number_integer()) fail("scenes[" + std::to_string(s) + "].nodes holds a non-integer");
+                    if (!r.is_number_integer())
+                        fail("scenes[" + std::to_string(s) + "].nodes holds a non-integer");
                     roots.push_back(r.get<int64_t>());
                 }
             }
@@ -799,7 +869,8 @@ private:
                 if (doc_["nodes"][i].is_object() && doc_["nodes"][i].contains("children") &&
                     doc_["nodes"][i]["children"].is_array())
                     for (const json& c : doc_["nodes"][i]["children"])
-                        if (c.is_number_integer() && c.get<int64_t>() >= 0 && size_t(c.get<int64_t>()) < node_count)
+                        if (c.is_number_integer() && c.get<int64_t>() >= 0 &&
+                            size_t(c.get<int64_t>()) < node_count)
                             child[size_t(c.get<int64_t>())] = true;
             for (size_t i = 0; i < node_count; ++i)
                 if (!child[i]) roots.push_back(int64_t(i));
@@ -851,8 +922,10 @@ private:
             if (ref.mesh < 0 && (kind_name == "geometry" || n.contains("mesh")))
                 ++builder_.notes()["gltf_parts_without_geometry"];
             if (name.empty()) name = "node" + std::to_string(gi);
-            const uint32_t id = builder_.add_node(parent, kind, std::move(name), m, ref.mesh, std::move(source_path));
-            if (ref.override_material >= 0) builder_.set_material_override(id, ref.override_material);
+            const uint32_t id = builder_.add_node(parent, kind, std::move(name), m, ref.mesh,
+                                                  std::move(source_path));
+            if (ref.override_material >= 0)
+                builder_.set_material_override(id, ref.override_material);
             push_children(n, who, id, stack);
         }
     }
@@ -892,7 +965,7 @@ private:
 };
 
 class GltfImporter final : public Importer {
-public:
+  public:
     std::string_view format() const override { return "glTF"; }
     std::vector<std::string> extensions() const override { return {".glb", ".gltf"}; }
     bool sniff(std::string_view head) const override {
@@ -901,13 +974,15 @@ public:
         if (first == std::string_view::npos || head[first] != '{') return false;
         return head.find("\"asset\"") != std::string_view::npos;
     }
-    Scene read(const std::filesystem::path& path, const ImportOptions&, ImportReport& report) const override {
+    Scene read(const std::filesystem::path& path, const ImportOptions&,
+               ImportReport& report) const override {
         const auto t0 = std::chrono::steady_clock::now();
         GltfReader reader(path);
         Scene s = reader.read();
         report.unit = "m";
         report.unit_to_metre = 1.0;
-        report.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        report.read_seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         for (const auto& [k, v] : s.notes) report.counts[k] = v;
         if (auto it = s.notes.find("gltf_non_triangle_primitives"); it != s.notes.end())
             report.warn(std::to_string(it->second) + " non-triangle primitive(s) skipped");

@@ -2,6 +2,8 @@
 //
 // Structural checks on the text come first (Start/Global sections in column 73, a Terminate
 // line at the end): a file cut short otherwise reads as a partial model without complaint.
+#include <fmt/format.h>
+
 #include <IFSelect_ReturnStatus.hxx>
 #include <IGESCAFControl_Reader.hxx>
 #include <IGESControl_Controller.hxx>
@@ -14,17 +16,15 @@
 #include <XCAFDoc_DocumentTool.hxx>
 #include <XCAFDoc_ShapeTool.hxx>
 #include <XSControl_WorkSession.hxx>
-
-#include <fmt/format.h>
-
 #include <chrono>
 #include <fstream>
 #include <memory>
 #include <optional>
 
 #include "cad2sg/graph/errors.h"
-#include "occt_xde_scene.h"
+#include "occt_transfer.h"
 #include "registry.h"
+#include "xde_scene.h"
 
 namespace cad2sg::detail {
 namespace {
@@ -40,7 +40,8 @@ char section_of(std::string_view line) {
 
 bool looks_like_iges(std::string_view head) {
     const size_t eol = head.find('\n');
-    const std::string_view first = head.substr(0, eol == std::string_view::npos ? head.size() : eol);
+    const std::string_view first =
+        head.substr(0, eol == std::string_view::npos ? head.size() : eol);
     const char s = section_of(first);
     // The first line belongs to the Start section ('S'); files without one start with 'G'.
     if (s != 'S' && s != 'G') return false;
@@ -55,14 +56,10 @@ bool looks_like_iges(std::string_view head) {
 }
 
 class IgesImporter final : public Importer {
-public:
+  public:
     [[nodiscard]] std::string_view format() const override { return "IGES"; }
-    [[nodiscard]] std::vector<std::string> extensions() const override {
-        return {".igs", ".iges"};
-    }
-    [[nodiscard]] bool sniff(std::string_view head) const override {
-        return looks_like_iges(head);
-    }
+    [[nodiscard]] std::vector<std::string> extensions() const override { return {".igs", ".iges"}; }
+    [[nodiscard]] bool sniff(std::string_view head) const override { return looks_like_iges(head); }
 
     [[nodiscard]] Scene read(const std::filesystem::path& path, const ImportOptions& opt,
                              ImportReport& report) const override {
@@ -73,7 +70,7 @@ public:
         }
     }
 
-private:
+  private:
     [[nodiscard]] Scene read_checked(const std::filesystem::path& path, const ImportOptions& opt,
                                      ImportReport& report) const {
         const std::string file = path.string();
@@ -95,7 +92,8 @@ private:
             Interface_Static::SetCVal("xstep.cascade.unit", "MM");
             // IGES keeps the full shape healing unless asked otherwise: its surfaces and trims
             // are often loose, and faces that fail to mesh cannot be told from hopeless ones.
-            ShapeHealingGuard healing(opt.shape_healing != 0, opt.shape_healing == 2);
+            ShapeHealingGuard healing(opt.shape_healing != ShapeHealing::Off,
+                                      opt.shape_healing == ShapeHealing::Light);
             auto owned_reader = std::make_unique<IGESCAFControl_Reader>();
             IGESCAFControl_Reader& reader = *owned_reader;
             reader.SetColorMode(true);
@@ -127,16 +125,16 @@ private:
 
         // Global section: unit flag (param 14) and name (param 15).
         static const std::pair<int, const char*> flags[] = {
-            {1, "INCH"}, {2, "MM"}, {4, "FT"}, {5, "MI"}, {6, "M"}, {7, "KM"},
-            {8, "MIL"},  {9, "UM"}, {10, "CM"}, {11, "UIN"}};
+            {1, "INCH"}, {2, "MM"},  {4, "FT"}, {5, "MI"},  {6, "M"},
+            {7, "KM"},   {8, "MIL"}, {9, "UM"}, {10, "CM"}, {11, "UIN"}};
         std::string unit = unit_name;
         for (const auto& [f, n] : flags)
             if (f == unit_flag && unit_name_to_metre(unit) <= 0.0) unit = n;
         report.unit = unit;
         report.unit_to_metre = unit_name_to_metre(unit);
         if (report.unit_to_metre <= 0.0) {
-            report.warn(fmt::format("unknown length unit '{}' (flag {}), read as millimetres",
-                                    unit, unit_flag));
+            report.warn(fmt::format("unknown length unit '{}' (flag {}), read as millimetres", unit,
+                                    unit_flag));
             report.unit_to_metre = 0.001;
         }
         XdeUnits units;
@@ -164,8 +162,9 @@ private:
         in.read(head.data(), static_cast<std::streamsize>(head.size()));
         head.resize(static_cast<size_t>(in.gcount()));
         if (head.find('\0') != std::string::npos || !looks_like_iges(head))
-            throw InputError(file, "not an IGES file (no 80-column Start/Global section with "
-                                   "a section letter in column 73)");
+            throw InputError(file,
+                             "not an IGES file (no 80-column Start/Global section with "
+                             "a section letter in column 73)");
         in.clear();
         in.seekg(0, std::ios::end);
         const auto size = static_cast<std::streamoff>(in.tellg());
@@ -179,8 +178,9 @@ private:
         const size_t bol = tail.rfind('\n');
         const std::string last = tail.substr(bol == std::string::npos ? 0 : bol + 1);
         if (section_of(last) != 'T')
-            throw InputError(file, "truncated: no Terminate section (last line's column 73 is "
-                                   "not 'T')");
+            throw InputError(file,
+                             "truncated: no Terminate section (last line's column 73 is "
+                             "not 'T')");
     }
 };
 

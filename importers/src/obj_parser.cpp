@@ -1,5 +1,10 @@
 // Wavefront OBJ: parallel parse of an in-memory buffer, then one part builder per part.
 //
+// Size: about 920 lines, over the ~600 of STYLE.md, kept in one file for now: its stages
+// share the chunk and corner layouts declared here, and the hostile-input work (issue 17:
+// mtllib confinement, Latin-1 names, malformed exponents) is editing its statement parser;
+// after that lands, the statement parser and the count/fill passes go to files of their own.
+//
 //   1. Chunks: the buffer is cut at logical line starts (a line ending in `\` continues on
 //      the next one) into several chunks per thread.
 //   2. Count pass (parallel): each chunk counts its newlines and its v / vt / vn statements,
@@ -13,6 +18,7 @@
 //   5. Build (parallel over parts, obj_mesh.cpp); a chunk's faces are freed as soon as the
 //      last part using them is built, which bounds peak memory.
 #include <fast_float/fast_float.h>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #if defined(__SSE2__)
@@ -36,8 +42,8 @@
 #include <thread>
 #include <unordered_map>
 
-#include "cad2sg/graph/parallel.h"
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/graph/parallel.h"
 #include "obj_internal.h"
 #include "obj_parser.h"
 
@@ -129,10 +135,17 @@ ChunkCounts count_chunk(const char* tb, const char* b, const char* e) {
     // `classify` stops at the next newline by itself, so the chunk end bounds it.
     auto line_start = [&](const char* p) {
         switch (classify(p, e)) {
-            case Kw::V: ++c.v; break;
-            case Kw::Vt: ++c.vt; break;
-            case Kw::Vn: ++c.vn; break;
-            case Kw::Other: break;
+            case Kw::V:
+                ++c.v;
+                break;
+            case Kw::Vt:
+                ++c.vt;
+                break;
+            case Kw::Vn:
+                ++c.vn;
+                break;
+            case Kw::Other:
+                break;
         }
     };
     auto newline = [&](const char* nl) {
@@ -199,21 +212,33 @@ struct ChunkPlan {
 
 bool is_free_form(std::string_view k) {
     static const std::set<std::string_view> kw = {
-        "cstype", "deg",   "bmat",   "step",   "curv",   "curv2",      "surf",      "parm",
-        "trim",   "hole",  "scrv",   "sp",     "end",    "con",        "mg",        "lod",
-        "usemap", "maplib", "ctech", "stech",  "bevel",  "c_interp",   "d_interp",  "shadow_obj",
-        "trace_obj", "vp", "call",   "csh",    "res"};
+        "cstype",    "deg",    "bmat",  "step",  "curv",  "curv2",    "surf",     "parm",
+        "trim",      "hole",   "scrv",  "sp",    "end",   "con",      "mg",       "lod",
+        "usemap",    "maplib", "ctech", "stech", "bevel", "c_interp", "d_interp", "shadow_obj",
+        "trace_obj", "vp",     "call",  "csh",   "res"};
     return kw.count(k) > 0;
 }
 
 class ChunkParser {
-public:
+  public:
     ChunkParser(const char* tb, const ChunkPlan& plan, uint64_t total_v, uint64_t total_vt,
                 uint64_t total_vn, Attributes& attr, ChunkResult& out, const ReadOptions& opt,
                 const std::atomic<size_t>& first_failed, size_t chunk_index)
-        : tb_(tb), p_(plan.begin), e_(plan.end), line_(plan.first_line), plan_(plan),
-          v_(plan.v0), vt_(plan.vt0), vn_(plan.vn0), total_v_(total_v), total_vt_(total_vt),
-          total_vn_(total_vn), attr_(attr), out_(out), opt_(opt), first_failed_(first_failed),
+        : tb_(tb),
+          p_(plan.begin),
+          e_(plan.end),
+          line_(plan.first_line),
+          plan_(plan),
+          v_(plan.v0),
+          vt_(plan.vt0),
+          vn_(plan.vn0),
+          total_v_(total_v),
+          total_vt_(total_vt),
+          total_vn_(total_vn),
+          attr_(attr),
+          out_(out),
+          opt_(opt),
+          first_failed_(first_failed),
           chunk_index_(chunk_index) {
         // Room for the densest usual face text ("f 1//1 2//2 3//3": 6 bytes a corner), so
         // the arrays rarely move; untouched reserved pages cost no memory.
@@ -238,7 +263,7 @@ public:
             throw std::logic_error("OBJ reader: count and parse passes disagree");
     }
 
-private:
+  private:
     [[noreturn]] void fail(const std::string& msg) const { throw ParseFailure{stmt_line_, msg}; }
 
     /// The token at `p` for messages (at most 32 bytes, control bytes escaped).
@@ -405,23 +430,25 @@ private:
         if (n < 3) fail("'v' needs 3 coordinates, found " + std::to_string(n));
         // Parts are stored as float relative to their centre: keep any difference in range.
         for (int i = 0; i < 3; ++i)
-            if (std::abs(d[i]) > 1e38) fail("coordinate " + std::to_string(d[i]) + " is out of range (|x| > 1e38)");
+            if (std::abs(d[i]) > 1e38)
+                fail("coordinate " + std::to_string(d[i]) + " is out of range (|x| > 1e38)");
         if (v_ >= plan_.v0 + plan_.counts.v) throw std::logic_error("OBJ reader: vertex overflow");
         double* dst = attr_.positions.get() + 3 * v_;
         dst[0] = d[0];
         dst[1] = d[1];
         dst[2] = d[2];
         if (n >= 6)
-            out_.colors.push_back({static_cast<uint32_t>(v_),
-                                   {static_cast<float>(d[3]), static_cast<float>(d[4]),
-                                    static_cast<float>(d[5])}});
+            out_.colors.push_back(
+                {static_cast<uint32_t>(v_),
+                 {static_cast<float>(d[3]), static_cast<float>(d[4]), static_cast<float>(d[5])}});
         ++v_;
     }
     void normal() {
         double d[3];
         const int n = numbers(d, 3, "vn");
         if (n != 3) fail("'vn' needs 3 numbers, found " + std::to_string(n));
-        if (vn_ >= plan_.vn0 + plan_.counts.vn) throw std::logic_error("OBJ reader: normal overflow");
+        if (vn_ >= plan_.vn0 + plan_.counts.vn)
+            throw std::logic_error("OBJ reader: normal overflow");
         float* dst = attr_.normals.get() + 3 * vn_;
         for (int i = 0; i < 3; ++i) {
             dst[i] = static_cast<float>(d[i]);
@@ -476,8 +503,7 @@ private:
             push_optional(f.corner_vn, c, vn);
         }
         const size_t n = f.corner_v.size() - start;
-        if (n < 3)
-            fail("face has " + std::to_string(n) + " vertex(es); a face needs at least 3");
+        if (n < 3) fail("face has " + std::to_string(n) + " vertex(es); a face needs at least 3");
         f.face_start.push_back(static_cast<uint32_t>(f.corner_v.size()));
         if (p_ < e_ && *p_ == '#') skip_to_eol();
         newline();
@@ -671,8 +697,8 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
     });
     for (const auto& r : results) {
         if (r.failure)
-            throw InputError(file, "line " + std::to_string(r.failure->line) + ": " +
-                                       r.failure->message);
+            throw InputError(file,
+                             "line " + std::to_string(r.failure->line) + ": " + r.failure->message);
     }
 
     // 4. Merge: colours, skipped statements, materials, parts.
@@ -683,7 +709,8 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
         attr.colors = std::make_unique_for_overwrite<float[]>(3 * nv);
         std::fill(attr.colors.get(), attr.colors.get() + 3 * nv, 1.0f);
         for (auto& r : results) {
-            for (const auto& c : r.colors) std::copy(c.rgb, c.rgb + 3, attr.colors.get() + 3 * size_t(c.v));
+            for (const auto& c : r.colors)
+                std::copy(c.rgb, c.rgb + 3, attr.colors.get() + 3 * size_t(c.v));
             r.colors = {};
         }
     }
@@ -701,12 +728,16 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
         }
         for (const auto& [k, s] : skipped) {
             std::string what;
-            if (k == "l") what = "'l' (polyline) statement(s) skipped: lines are not imported";
-            else if (k == "p") what = "'p' (point) statement(s) skipped: points are not imported";
-            else if (k == "unsupported") what = "free-form statement(s) skipped (first '" + s.example + "')";
-            else what = "unknown statement(s) skipped (first '" + s.example + "')";
-            const std::string count_name = k == "l"   ? "skipped_line_elements"
-                                           : k == "p" ? "skipped_point_elements"
+            if (k == "l")
+                what = "'l' (polyline) statement(s) skipped: lines are not imported";
+            else if (k == "p")
+                what = "'p' (point) statement(s) skipped: points are not imported";
+            else if (k == "unsupported")
+                what = "free-form statement(s) skipped (first '" + s.example + "')";
+            else
+                what = "unknown statement(s) skipped (first '" + s.example + "')";
+            const std::string count_name = k == "l"             ? "skipped_line_elements"
+                                           : k == "p"           ? "skipped_point_elements"
                                            : k == "unsupported" ? "skipped_free_form_statements"
                                                                 : "skipped_unknown_statements";
             counts[count_name] += s.count;
@@ -839,7 +870,8 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
                 if (--users[s.chunk] == 0) chunk_faces[s.chunk].release();
         });
         if (opt.progress)
-            opt.progress("building OBJ parts", 0.8 + 0.2 * double(++parts_done) / double(parts.size()));
+            opt.progress("building OBJ parts",
+                         0.8 + 0.2 * double(++parts_done) / double(parts.size()));
     });
     attr = {};
 
@@ -856,7 +888,9 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
         for (auto& prim : out.mesh.primitives) {
             if (prim.material < 0) continue;
             auto& sm = scene_material[static_cast<size_t>(prim.material)];
-            if (sm < 0) sm = static_cast<int32_t>(b.add_material(materials[static_cast<size_t>(prim.material)]));
+            if (sm < 0)
+                sm = static_cast<int32_t>(
+                    b.add_material(materials[static_cast<size_t>(prim.material)]));
             prim.material = sm;
         }
         const glm::dmat4 local = glm::translate(glm::dmat4(1.0), out.centre);
@@ -865,7 +899,8 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
                    "line " + std::to_string(parts[i].line));
     }
     if (auto it = counts.find("degenerate_faces"); it != counts.end())
-        report.warn(file + ": " + std::to_string(it->second) + " degenerate face(s) without area dropped");
+        report.warn(file + ": " + std::to_string(it->second) +
+                    " degenerate face(s) without area dropped");
     if (auto it = counts.find("zero_normals"); it != counts.end())
         report.warn(file + ": " + std::to_string(it->second) +
                     " face corner(s) with a zero-length normal: normals generated instead");

@@ -1,17 +1,16 @@
 #include "step_part21.h"
 
+#include <fmt/format.h>
+#include <strings.h>
+
 #include <Interface_Check.hxx>
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
 #include <StepData_FileRecognizer.hxx>
 #include <StepData_StepReaderData.hxx>
 #include <StepData_StepReaderTool.hxx>
-
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cstring>
-#include <strings.h>
 #include <fstream>
 #include <string_view>
 
@@ -77,7 +76,7 @@ inline bool is_hex(unsigned char c) { return is_digit(c) || (c >= 'A' && c <= 'F
 /// the longest match wins, the earlier rule on a tie. Tokens outside the subset decline.
 /// `s` is NUL-terminated and holds no other NUL.
 class Scanner {
-public:
+  public:
     Scanner(const char* s, size_t n, char* arena) : s_(s), n_(n), out_(arena) {}
 
     Token next() {
@@ -138,7 +137,7 @@ public:
 
     [[noreturn]] void decline(std::string what) const { throw Decline{p_, std::move(what)}; }
 
-private:
+  private:
     [[noreturn]] void refuse_scope() const { throw Decline{p_, kScopeRefusal, true}; }
 
     const char* keep(size_t from, size_t len) {
@@ -318,7 +317,7 @@ private:
 /// records in construction form a stack (an entity, then each open sub-list); a record is
 /// appended when its list closes, so sub-lists come before the record that holds them.
 class RecordBuilder {
-public:
+  public:
     explicit RecordBuilder(Part21Records& out) : out_(out) {}
 
     void record_ident(const char* ident) {
@@ -357,7 +356,7 @@ public:
     }
     void final_of_head() { out_.header_records = static_cast<int>(out_.records.size()); }
 
-private:
+  private:
     struct Open {
         const char* ident = nullptr;
         const char* type = nullptr;
@@ -402,7 +401,7 @@ private:
 /// Each action runs where bison runs it (every reduction here is a default one, taken
 /// before the next token is read).
 class Parser {
-public:
+  public:
     Parser(Scanner& scan, RecordBuilder& build) : scan_(scan), b_(build) {}
 
     void file() {
@@ -447,7 +446,7 @@ public:
         // After END-ISO the scanner skips everything, as OpenCASCADE's does.
     }
 
-private:
+  private:
     void expect(Tok kind, const char* what) {
         if (scan_.next().kind != kind) scan_.decline(what);
     }
@@ -559,7 +558,8 @@ void load_part21(const Part21Records& records, const Handle(StepData_StepModel) 
     tool.Clear();
 }
 
-Part21Library::Part21Library(bool own_parser) : own_parser_(own_parser) {
+Part21Library::Part21Library(bool own_parser, const std::string* text)
+    : own_parser_(own_parser), text_(text) {
     SetDumpLabel(1);  // as STEPControl_Controller sets its own
 }
 
@@ -570,14 +570,15 @@ Standard_Integer Part21Library::ReadFile(const Standard_CString name,
     refusal_.clear();
     const Handle(StepData_Protocol) step_protocol = Handle(StepData_Protocol)::DownCast(protocol);
     if (step_protocol.IsNull()) return 1;
-    std::string text;
-    {
+    std::string own_text;
+    if (!text_) {
         std::ifstream in(name, std::ios::binary | std::ios::ate);
         if (!in) return -1;  // as StepFile_Read: the file could not be opened
-        text.resize(static_cast<size_t>(in.tellg()));
+        own_text.resize(static_cast<size_t>(in.tellg()));
         in.seekg(0);
-        if (!in.read(text.data(), static_cast<std::streamsize>(text.size()))) return -1;
+        if (!in.read(own_text.data(), static_cast<std::streamsize>(own_text.size()))) return -1;
     }
+    const std::string& text = text_ ? *text_ : own_text;
     auto refuse = [&](std::string why) {
         refusal_ = std::move(why);
         Message::SendFail() << name << ": " << refusal_;
@@ -597,7 +598,7 @@ Standard_Integer Part21Library::ReadFile(const Standard_CString name,
         fallback_ = why;
         return StepSelect_WorkLibrary::ReadFile(name, model, protocol);
     }
-    std::string().swap(text);  // the records hold their own copies
+    std::string().swap(own_text);  // the records hold their own copies
     Handle(StepData_StepModel) step_model = new StepData_StepModel;
     model = step_model;
     load_part21(*records, step_model, step_protocol);

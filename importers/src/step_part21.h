@@ -62,8 +62,10 @@ void load_part21(const Part21Records& records, const Handle(StepData_StepModel) 
 /// Either way it refuses (status 1, a fail message) the files OpenCASCADE 7.6's parser
 /// aborts on. Set it on a reader's work session before ReadFile.
 class Part21Library : public StepSelect_WorkLibrary {
-public:
-    explicit Part21Library(bool own_parser = true);
+  public:
+    /// With `text` (the whole file, outliving ReadFile) the file is parsed from it instead of
+    /// being read again; OpenCASCADE's parser, where it is used, reads the file itself.
+    explicit Part21Library(bool own_parser = true, const std::string* text = nullptr);
     Standard_Integer ReadFile(const Standard_CString name, Handle(Interface_InterfaceModel) & model,
                               const Handle(Interface_Protocol) & protocol) const override;
 
@@ -72,8 +74,9 @@ public:
     /// Why the last ReadFile refused the file (empty: it did not).
     [[nodiscard]] std::string refusal() const { return refusal_; }
 
-private:
+  private:
     bool own_parser_;
+    const std::string* text_;
     mutable std::string fallback_;
     mutable std::string refusal_;
 };

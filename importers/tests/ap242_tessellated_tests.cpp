@@ -10,6 +10,7 @@
 #include <string>
 
 #include "../src/ap242_tessellated.h"
+#include "../src/step_file.h"
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
 
@@ -24,8 +25,11 @@ fs::path write_step(const std::string& name, const std::string& data) {
     const fs::path p = dir / name;
     std::ofstream out(p, std::ios::binary);
     out << "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('test'),'2;1');\n"
-           "FILE_NAME('" << name << "','2025-01-01T00:00:00',(''),(''),'','','');\n"
-           "FILE_SCHEMA(('AP242_MANAGED_MODEL_BASED_3D_ENGINEERING_MIM_LF { 1 0 10303 442 1 1 4 }'));\n"
+           "FILE_NAME('"
+        << name
+        << "','2025-01-01T00:00:00',(''),(''),'','','');\n"
+           "FILE_SCHEMA(('AP242_MANAGED_MODEL_BASED_3D_ENGINEERING_MIM_LF { 1 0 10303 442 1 1 4 "
+           "}'));\n"
            "ENDSEC;\nDATA;\n"
         << data << "ENDSEC;\nEND-ISO-10303-21;\n";
     return p;
@@ -37,7 +41,8 @@ const char* kMmContext =
     "GLOBAL_UNIT_ASSIGNED_CONTEXT((#901,#902))REPRESENTATION_CONTEXT('ctx','3D'));\n"
     "#901=(LENGTH_UNIT()NAMED_UNIT(*)SI_UNIT(.MILLI.,.METRE.));\n"
     "#902=(NAMED_UNIT(*)PLANE_ANGLE_UNIT()SI_UNIT($,.RADIAN.));\n"
-    "#903=UNCERTAINTY_MEASURE_WITH_UNIT(LENGTH_MEASURE(1.E-07),#901,'distance_accuracy_value','');\n";
+    "#903=UNCERTAINTY_MEASURE_WITH_UNIT(LENGTH_MEASURE(1.E-07),#901,'distance_accuracy_value','');"
+    "\n";
 
 /// Product structure for representation #10: PRODUCT 'Widget'.
 const char* kProduct =
@@ -53,7 +58,7 @@ const char* kProduct =
 struct MeshFigures {
     size_t triangles = 0;
     double area = 0.0;
-    double signed_volume = 0.0;     ///< > 0 for a closed mesh wound outwards
+    double signed_volume = 0.0;       ///< > 0 for a closed mesh wound outwards
     size_t normal_disagreements = 0;  ///< triangles whose winding opposes their vertex normals
 };
 
@@ -82,7 +87,8 @@ MeshFigures figures(const Scene& s) {
 }
 
 Scene read_tess(const fs::path& p, ImportReport& r) {
-    return detail::Ap242Tessellated::read(p, 0.001, r);
+    const detail::StepFile f = detail::read_step_file(p);
+    return detail::Ap242Tessellated::read(f.name, f.text, 0.001, r);
 }
 
 std::string error_of(const fs::path& p) {
@@ -96,7 +102,8 @@ std::string error_of(const fs::path& p) {
 }
 
 // Unit tetrahedron (10 mm edges along the axes), wound outwards.
-const char* kTetraPoints = "#20=COORDINATES_LIST('pts',4,((0.,0.,0.),(10.,0.,0.),(0.,10.,0.),(0.,0.,10.)));\n";
+const char* kTetraPoints =
+    "#20=COORDINATES_LIST('pts',4,((0.,0.,0.),(10.,0.,0.),(0.,10.,0.),(0.,0.,10.)));\n";
 
 }  // namespace
 
@@ -113,10 +120,10 @@ TEST(Ap242Tessellated, TriangulatedFaceWithPnindex) {
     EXPECT_TRUE(s.validate().empty());
     const MeshFigures f = figures(s);
     EXPECT_EQ(f.triangles, 4u);
-    const double a = 0.01;  // metres
+    const double a = 0.01;                                                    // metres
     EXPECT_NEAR(f.area, a * a * (1.5 + std::sqrt(3.0) / 2.0), 1e-6 * a * a);  // float positions
-    EXPECT_NEAR(f.signed_volume, a * a * a / 6.0, 1e-6 * a * a * a);  // outward winding
-    EXPECT_EQ(f.normal_disagreements, 0u);                 // computed normals follow winding
+    EXPECT_NEAR(f.signed_volume, a * a * a / 6.0, 1e-6 * a * a * a);          // outward winding
+    EXPECT_EQ(f.normal_disagreements, 0u);  // computed normals follow winding
     EXPECT_EQ(r.unit, "MILLIMETRE");
     EXPECT_DOUBLE_EQ(r.unit_to_metre, 0.001);
     EXPECT_EQ(r.counts["tessellated_faces"], 1);
@@ -133,15 +140,16 @@ TEST(Ap242Tessellated, TriangulatedFaceWithPnindex) {
 
 TEST(Ap242Tessellated, SurfaceSetWithoutPnindexInInches) {
     // No pnindex: indices address the coordinates list; CONVERSION_BASED_UNIT inch.
-    const std::string data = std::string(kTetraPoints) +
-                             "#10=TESSELLATED_SHAPE_REPRESENTATION('rep',(#12),#30);\n"
-                             "#12=TRIANGULATED_SURFACE_SET('set',#20,4,(),(),((1,3,2),(1,2,4),(2,3,4),(3,1,4)));\n"
-                             "#30=(GEOMETRIC_REPRESENTATION_CONTEXT(3)GLOBAL_UNIT_ASSIGNED_CONTEXT((#33))"
-                             "REPRESENTATION_CONTEXT('',''));\n"
-                             "#31=(LENGTH_UNIT()NAMED_UNIT(*)SI_UNIT(.MILLI.,.METRE.));\n"
-                             "#32=LENGTH_MEASURE_WITH_UNIT(LENGTH_MEASURE(25.4),#31);\n"
-                             "#33=(CONVERSION_BASED_UNIT('INCH',#32)LENGTH_UNIT()NAMED_UNIT(#34));\n"
-                             "#34=DIMENSIONAL_EXPONENTS(1.,0.,0.,0.,0.,0.,0.);\n";
+    const std::string data =
+        std::string(kTetraPoints) +
+        "#10=TESSELLATED_SHAPE_REPRESENTATION('rep',(#12),#30);\n"
+        "#12=TRIANGULATED_SURFACE_SET('set',#20,4,(),(),((1,3,2),(1,2,4),(2,3,4),(3,1,4)));\n"
+        "#30=(GEOMETRIC_REPRESENTATION_CONTEXT(3)GLOBAL_UNIT_ASSIGNED_CONTEXT((#33))"
+        "REPRESENTATION_CONTEXT('',''));\n"
+        "#31=(LENGTH_UNIT()NAMED_UNIT(*)SI_UNIT(.MILLI.,.METRE.));\n"
+        "#32=LENGTH_MEASURE_WITH_UNIT(LENGTH_MEASURE(25.4),#31);\n"
+        "#33=(CONVERSION_BASED_UNIT('INCH',#32)LENGTH_UNIT()NAMED_UNIT(#34));\n"
+        "#34=DIMENSIONAL_EXPONENTS(1.,0.,0.,0.,0.,0.,0.);\n";
     ImportReport r;
     const Scene s = read_tess(write_step("tetra_direct_inch.stp", data), r);
     const MeshFigures f = figures(s);
@@ -181,7 +189,7 @@ TEST(Ap242Tessellated, ComplexFaceStripsFansColour) {
     const Scene s = read_tess(write_step("strips_fans.stp", data), r);
     const MeshFigures f = figures(s);
     EXPECT_EQ(f.triangles, 6u);
-    EXPECT_NEAR(f.area, 3.0e-6, 1e-12);  // 3 mm^2
+    EXPECT_NEAR(f.area, 3.0e-6, 1e-12);     // 3 mm^2
     EXPECT_EQ(f.normal_disagreements, 0u);  // alternating strip winding matches the +z normal
     EXPECT_EQ(s.notes.at("degenerate_triangles"), 1);
     ASSERT_EQ(s.node_count(), 2u);
@@ -223,10 +231,12 @@ TEST(Ap242Tessellated, PerColourPrimitives) {
 }
 
 TEST(Ap242Tessellated, MalformedInputsNameTheEntity) {
-    const std::string base = std::string(kMmContext) + "#10=TESSELLATED_SHAPE_REPRESENTATION('rep',(#12),#900);\n";
+    const std::string base =
+        std::string(kMmContext) + "#10=TESSELLATED_SHAPE_REPRESENTATION('rep',(#12),#900);\n";
     // A reference to an entity that does not exist.
     {
-        const auto p = write_step("bad_ref.stp", base + "#12=TRIANGULATED_FACE('',#99,3,(),$,(),((1,2,3)));\n");
+        const auto p = write_step("bad_ref.stp",
+                                  base + "#12=TRIANGULATED_FACE('',#99,3,(),$,(),((1,2,3)));\n");
         const std::string e = error_of(p);
         EXPECT_NE(e.find("#12"), std::string::npos) << e;
         EXPECT_NE(e.find("#99"), std::string::npos) << e;
@@ -234,49 +244,58 @@ TEST(Ap242Tessellated, MalformedInputsNameTheEntity) {
     }
     // A list cut short: the next ';' comes before its ')'.
     {
-        const auto p = write_step("truncated_list.stp",
-                                  base + "#20=COORDINATES_LIST('',3,((0.,0.,0.),(1.,0.,0.),(0.,1.,0.);\n"
-                                         "#12=TRIANGULATED_FACE('',#20,3,(),$,(),((1,2,3)));\n");
+        const auto p =
+            write_step("truncated_list.stp",
+                       base +
+                           "#20=COORDINATES_LIST('',3,((0.,0.,0.),(1.,0.,0.),(0.,1.,0.);\n"
+                           "#12=TRIANGULATED_FACE('',#20,3,(),$,(),((1,2,3)));\n");
         const std::string e = error_of(p);
         EXPECT_NE(e.find("#20"), std::string::npos) << e;
     }
     // The file ends inside an entity (no ENDSEC).
     {
         const fs::path p = fs::temp_directory_path() / "cad2sg_ap242_tests" / "cut.stp";
-        std::ofstream(p) << "ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n#20=COORDINATES_LIST('',3,((0.,0.";
+        std::ofstream(p)
+            << "ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n#20=COORDINATES_LIST('',3,((0.,0.";
         const std::string e = error_of(p);
         EXPECT_NE(e.find("#20"), std::string::npos) << e;
     }
     // A triangle index beyond the coordinates.
     {
-        const auto p = write_step("bad_index.stp", base + kTetraPoints +
-                                                        "#12=TRIANGULATED_FACE('',#20,4,(),$,(),((1,2,7)));\n");
+        const auto p =
+            write_step("bad_index.stp", base + kTetraPoints +
+                                            "#12=TRIANGULATED_FACE('',#20,4,(),$,(),((1,2,7)));\n");
         const std::string e = error_of(p);
         EXPECT_NE(e.find("#12"), std::string::npos) << e;
         EXPECT_NE(e.find("7"), std::string::npos) << e;
     }
     // A 2-index triangle, a string where a number belongs.
     {
-        const auto p = write_step("bad_triangle.stp", base + kTetraPoints +
-                                                           "#12=TRIANGULATED_FACE('',#20,4,(),$,(),((1,2)));\n");
+        const auto p =
+            write_step("bad_triangle.stp",
+                       base + kTetraPoints + "#12=TRIANGULATED_FACE('',#20,4,(),$,(),((1,2)));\n");
         EXPECT_NE(error_of(p).find("#12"), std::string::npos);
-        const auto q = write_step("bad_number.stp", base + "#20=COORDINATES_LIST('',1,((0.,'x',0.)));\n"
-                                                          "#12=TRIANGULATED_FACE('',#20,1,(),$,(),((1,1,1)));\n");
+        const auto q = write_step("bad_number.stp",
+                                  base +
+                                      "#20=COORDINATES_LIST('',1,((0.,'x',0.)));\n"
+                                      "#12=TRIANGULATED_FACE('',#20,1,(),$,(),((1,1,1)));\n");
         EXPECT_NE(error_of(q).find("#20"), std::string::npos) << error_of(q);
     }
     // Coordinates pointing at the wrong entity type.
     {
-        const auto p = write_step("wrong_type.stp", base + "#12=TRIANGULATED_FACE('',#900,3,(),$,(),((1,2,3)));\n");
+        const auto p = write_step("wrong_type.stp",
+                                  base + "#12=TRIANGULATED_FACE('',#900,3,(),$,(),((1,2,3)));\n");
         EXPECT_NE(error_of(p).find("COORDINATES_LIST"), std::string::npos);
     }
 }
 
 TEST(Ap242Tessellated, ThroughImportFile) {
     // The STEP importer hands tessellated-only files to our reader.
-    const std::string data = std::string(kProduct) + kMmContext + kTetraPoints +
-                             "#10=TESSELLATED_SHAPE_REPRESENTATION('rep',(#11),#900);\n"
-                             "#11=TESSELLATED_SOLID('tetra',(#12),$);\n"
-                             "#12=TRIANGULATED_FACE('f',#20,4,(),$,(),((1,3,2),(1,2,4),(2,3,4),(3,1,4)));\n";
+    const std::string data =
+        std::string(kProduct) + kMmContext + kTetraPoints +
+        "#10=TESSELLATED_SHAPE_REPRESENTATION('rep',(#11),#900);\n"
+        "#11=TESSELLATED_SOLID('tetra',(#12),$);\n"
+        "#12=TRIANGULATED_FACE('f',#20,4,(),$,(),((1,3,2),(1,2,4),(2,3,4),(3,1,4)));\n";
     ImportReport r;
     const Scene s = import_file(write_step("tetra_import.stp", data), ImportOptions{}, r);
     EXPECT_EQ(r.format, "STEP");

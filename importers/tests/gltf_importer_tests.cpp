@@ -3,13 +3,12 @@
 // extensions, broken Draco) giving an InputError that names the file and the problem.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-
-#include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
@@ -23,7 +22,8 @@ namespace {
 
 fs::path temp_dir() {
     static const fs::path d = [] {
-        fs::path p = fs::temp_directory_path() / ("cad2sg_gltf_import_" + std::to_string(::getpid()));
+        fs::path p =
+            fs::temp_directory_path() / ("cad2sg_gltf_import_" + std::to_string(::getpid()));
         fs::create_directories(p);
         return p;
     }();
@@ -245,8 +245,10 @@ TEST(GltfImporter, DeepNodeChainDoesNotOverflowTheStack) {
     for (int i = 0; i < depth; ++i) {
         json n = {{"translation", {0.001, 0, 0}}};
         n["name"] = std::to_string(i);
-        if (i + 1 < depth) n["children"] = json::array({i + 1});
-        else n["mesh"] = 0;
+        if (i + 1 < depth)
+            n["children"] = json::array({i + 1});
+        else
+            n["mesh"] = 0;
         nodes.push_back(n);
     }
     doc["nodes"] = nodes;

@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 class ObjTest : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         static std::atomic<int> counter{0};
         dir_ = fs::temp_directory_path() /
@@ -36,7 +36,8 @@ protected:
         std::ofstream(p, std::ios::binary) << text;
         return p;
     }
-    Scene import(const std::string& text, ImportOptions opt = {}, const std::string& name = "t.obj") {
+    Scene import(const std::string& text, ImportOptions opt = {},
+                 const std::string& name = "t.obj") {
         report_ = {};
         return import_file(write(name, text), opt, report_);
     }
@@ -59,7 +60,9 @@ std::vector<uint32_t> parts(const Scene& s) {
         if (s.kind[i] == NodeKind::Geometry) out.push_back(i);
     return out;
 }
-const Mesh& mesh_of(const Scene& s, uint32_t node) { return s.meshes[static_cast<size_t>(s.mesh[node])]; }
+const Mesh& mesh_of(const Scene& s, uint32_t node) {
+    return s.meshes[static_cast<size_t>(s.mesh[node])];
+}
 
 double triangle_area_sum(const Mesh& m) {
     double a = 0.0;
@@ -106,7 +109,8 @@ TEST_F(ObjTest, TexcoordsFlippedToGltfOrigin) {
 }
 
 TEST_F(ObjTest, NegativeIndicesAreRelative) {
-    const Scene s = import("v 9 9 9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf -3//-1 -2//-1 -1//-1\n");
+    const Scene s =
+        import("v 9 9 9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf -3//-1 -2//-1 -1//-1\n");
     const Mesh& m = mesh_of(s, parts(s)[0]);
     ASSERT_EQ(m.triangle_count(), 1u);
     const Aabb b = s.world_bounds[0];
@@ -115,7 +119,8 @@ TEST_F(ObjTest, NegativeIndicesAreRelative) {
 }
 
 TEST_F(ObjTest, ConvexPolygonFanned) {
-    const Scene s = import("v 0 0 0\nv 2 0 0\nv 3 1 0\nv 2 2 0\nv 0 2 0\nv -1 1 0\nf 1 2 3 4 5 6\n");
+    const Scene s =
+        import("v 0 0 0\nv 2 0 0\nv 3 1 0\nv 2 2 0\nv 0 2 0\nv -1 1 0\nf 1 2 3 4 5 6\n");
     const Mesh& m = mesh_of(s, parts(s)[0]);
     EXPECT_EQ(m.triangle_count(), 4u);
     EXPECT_NEAR(triangle_area_sum(m), 6.0, 1e-9);
@@ -149,7 +154,8 @@ TEST_F(ObjTest, ConcavePolygonTriangulationCoversExactlyItsArea) {
 TEST_F(ObjTest, ConcavePolygonInTiltedPlane) {
     // An L shape rotated out of every axis plane: projected onto its Newell plane.
     const std::vector<glm::dvec2> l = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
-    const glm::dvec3 u = glm::normalize(glm::dvec3(1, 1, 0)), w = glm::normalize(glm::dvec3(-1, 1, 2));
+    const glm::dvec3 u = glm::normalize(glm::dvec3(1, 1, 0)),
+                     w = glm::normalize(glm::dvec3(-1, 1, 2));
     std::vector<glm::dvec3> pts;
     for (const auto& q : l) pts.push_back(glm::dvec3(100, 200, 300) + q.x * u + q.y * w);
     std::vector<uint32_t> tris;
@@ -158,7 +164,8 @@ TEST_F(ObjTest, ConcavePolygonInTiltedPlane) {
     ASSERT_GE(obj::triangulate_polygon(pts.data(), 6, tris, scratch), 3u);
     double area = 0.0;
     for (size_t t = 0; t < tris.size(); t += 3)
-        area += 0.5 * glm::length(glm::cross(pts[tris[t + 1]] - pts[tris[t]], pts[tris[t + 2]] - pts[tris[t]]));
+        area += 0.5 * glm::length(glm::cross(pts[tris[t + 1]] - pts[tris[t]],
+                                             pts[tris[t + 2]] - pts[tris[t]]));
     EXPECT_NEAR(area, 3.0, 1e-9);
 }
 
@@ -181,10 +188,10 @@ TEST_F(ObjTest, NonPlanarPolygonTriangulatedOverAllCorners) {
 TEST_F(ObjTest, DegenerateFacesDroppedAndCounted) {
     const Scene s = import(
         "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\n"
-        "f 1 2 3\n"      // collinear
-        "f 1 1 4\n"      // repeated corner
-        "f 1 2 3 2\n"    // polygon without area
-        "f 1 2 4\n");    // fine
+        "f 1 2 3\n"    // collinear
+        "f 1 1 4\n"    // repeated corner
+        "f 1 2 3 2\n"  // polygon without area
+        "f 1 2 4\n");  // fine
     const Mesh& m = mesh_of(s, parts(s)[0]);
     EXPECT_EQ(m.triangle_count(), 1u);
     EXPECT_EQ(report_.counts.at("degenerate_faces"), 3);
@@ -218,7 +225,8 @@ TEST_F(ObjTest, OneNodePerGroupWithObjGroups) {
 }
 
 TEST_F(ObjTest, FacesBeforeAnyObjectFormAPartNamedAfterTheFile) {
-    const Scene s = import("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no empty\no x\nf 3 2 1\n", {}, "bracket.obj");
+    const Scene s =
+        import("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no empty\no x\nf 3 2 1\n", {}, "bracket.obj");
     const auto p = parts(s);
     ASSERT_EQ(p.size(), 2u);  // "empty" has no faces: no node
     EXPECT_EQ(s.name[p[0]], "bracket");
@@ -235,7 +243,8 @@ TEST_F(ObjTest, UsemtlChangesBecomePrimitives) {
     EXPECT_EQ(m.primitives[0].index_count, 6u);
     EXPECT_EQ(m.primitives[1].index_count, 3u);
     EXPECT_EQ(s.materials[static_cast<size_t>(m.primitives[0].material)].name, "red");
-    EXPECT_EQ(s.materials[static_cast<size_t>(m.primitives[0].material)].base_color, glm::vec3(1, 0, 0));
+    EXPECT_EQ(s.materials[static_cast<size_t>(m.primitives[0].material)].base_color,
+              glm::vec3(1, 0, 0));
     EXPECT_EQ(s.materials[static_cast<size_t>(m.primitives[1].material)].name, "green");
     EXPECT_TRUE(report_.warnings.empty());
 }
@@ -263,7 +272,8 @@ TEST_F(ObjTest, MtlMappedToPbr) {
 }
 
 TEST_F(ObjTest, MissingMtlIsAWarning) {
-    const Scene s = import("mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl steel\nf 1 2 3\n");
+    const Scene s =
+        import("mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl steel\nf 1 2 3\n");
     ASSERT_EQ(parts(s).size(), 1u);
     EXPECT_EQ(report_.counts.at("missing_mtl_files"), 1);
     EXPECT_EQ(report_.counts.at("undefined_materials"), 1);
@@ -274,7 +284,8 @@ TEST_F(ObjTest, MissingMtlIsAWarning) {
     EXPECT_EQ(s.materials[static_cast<size_t>(m.primitives[0].material)].name, "steel");
     ImportOptions strict;
     strict.strict = true;
-    EXPECT_THROW((void)import("mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", strict), InputError);
+    EXPECT_THROW((void)import("mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", strict),
+                 InputError);
 }
 
 std::string cube_text() {
@@ -313,7 +324,8 @@ TEST_F(ObjTest, GeneratedNormalsSmoothAcrossShallowEdges) {
     const Mesh& m = mesh_of(s, parts(s)[0]);
     EXPECT_EQ(m.vertex_count(), 48u);  // welded: one vertex per position
     for (size_t i = 0; i < m.vertex_count(); ++i) {
-        const glm::vec3 radial = glm::normalize(glm::vec3(m.positions[i].x, m.positions[i].y, 0.0f));
+        const glm::vec3 radial =
+            glm::normalize(glm::vec3(m.positions[i].x, m.positions[i].y, 0.0f));
         EXPECT_GT(glm::dot(m.normals[i], radial), 0.999f);
     }
 }
@@ -330,7 +342,8 @@ TEST_F(ObjTest, VerticesWeldedPerPart) {
 }
 
 TEST_F(ObjTest, LineContinuationJoinsLines) {
-    const Scene s = import("v 0 \\\n 0 0\nv 1 0 0\nv 0 1 \\\r\n0\nf 1 \\\n2 \\\n3\no na\\\nme\nf 1 2 3\n");
+    const Scene s =
+        import("v 0 \\\n 0 0\nv 1 0 0\nv 0 1 \\\r\n0\nf 1 \\\n2 \\\n3\no na\\\nme\nf 1 2 3\n");
     const auto p = parts(s);
     ASSERT_EQ(p.size(), 2u);
     EXPECT_EQ(s.name[p[1]], "na me");
@@ -356,8 +369,8 @@ TEST_F(ObjTest, VertexColorsKept) {
 }
 
 TEST_F(ObjTest, LinesPointsAndFreeFormSkippedWithCounts) {
-    const Scene s = import(
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\np 1\ncstype bezier\ns 1\nf 1 2 3\n");
+    const Scene s =
+        import("v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\np 1\ncstype bezier\ns 1\nf 1 2 3\n");
     EXPECT_EQ(parts(s).size(), 1u);
     EXPECT_EQ(report_.counts.at("skipped_line_elements"), 2);
     EXPECT_EQ(report_.counts.at("skipped_point_elements"), 1);
@@ -367,7 +380,8 @@ TEST_F(ObjTest, LinesPointsAndFreeFormSkippedWithCounts) {
 
 TEST_F(ObjTest, PartsStoredRelativeToTheirBoxCentre) {
     // 1e6 m away: float alone would lose the 1 mm detail; the double transform keeps it.
-    const Scene s = import("v 1000000 2000000 0\nv 1000000.001 2000000 0\nv 1000000 2000000.001 0\nf 1 2 3\n");
+    const Scene s =
+        import("v 1000000 2000000 0\nv 1000000.001 2000000 0\nv 1000000 2000000.001 0\nf 1 2 3\n");
     const uint32_t n = parts(s)[0];
     const Mesh& m = mesh_of(s, n);
     EXPECT_NEAR(s.local[n][3].x, 1000000.0005, 1e-9);
@@ -382,7 +396,10 @@ TEST_F(ObjTest, SniffNeverClaimsContent) {
     for (const auto& imp : importers()) {
         if (imp->format() == "OBJ") {
             EXPECT_FALSE(imp->sniff("v 0 0 0\nf 1 2 3\n"));
-            EXPECT_FALSE(imp->sniff(std::string("\x7f" "ELF\x02\x01", 6)));
+            EXPECT_FALSE(
+                imp->sniff(std::string("\x7f"
+                                       "ELF\x02\x01",
+                                       6)));
         }
     }
 }
@@ -403,7 +420,8 @@ std::string summarize(const Scene& s) {
         for (size_t k = 0; k < m.indices.size(); ++k) {
             const glm::vec3 p = m.positions[m.indices[k]];
             char buf[64];
-            std::snprintf(buf, sizeof buf, " %.6f,%.6f", p.x + s.local[i][3].x, p.y + s.local[i][3].y);
+            std::snprintf(buf, sizeof buf, " %.6f,%.6f", p.x + s.local[i][3].x,
+                          p.y + s.local[i][3].y);
             out += buf;
         }
         out += "\n";
@@ -443,7 +461,8 @@ TEST_F(ObjTest, ErrorLineNumbersDoNotDependOnChunks) {
             (void)obj::read_obj(text, "e.obj", o, r);
             ADD_FAILURE() << "no error";
         } catch (const InputError& e) {
-            EXPECT_STREQ(e.what(), "e.obj: line 7: vertex index 9 is out of range (the file has 3)");
+            EXPECT_STREQ(e.what(),
+                         "e.obj: line 7: vertex index 9 is out of range (the file has 3)");
         }
     }
 }
@@ -456,27 +475,34 @@ TEST_F(ObjTest, ZeroIndexRejectedWithLine) {
 }
 
 TEST_F(ObjTest, OutOfRangeIndexRejectedWithLine) {
-    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n").find("line 4: vertex index 4 is out of range"),
+    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n")
+                  .find("line 4: vertex index 4 is out of range"),
               std::string::npos);
-    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n").find("line 4: normal index 1 is out of range"),
+    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n")
+                  .find("line 4: normal index 1 is out of range"),
               std::string::npos);
-    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/2 2/2 3/2\n").find("line 4: texture coordinate index 2"),
+    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/2 2/2 3/2\n")
+                  .find("line 4: texture coordinate index 2"),
               std::string::npos);
-    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n").find("line 4: relative vertex index -4"),
+    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n")
+                  .find("line 4: relative vertex index -4"),
               std::string::npos);
 }
 
 TEST_F(ObjTest, NanAndInfinityRejectedWithLine) {
-    EXPECT_NE(error_of("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n").find("line 2: 'nan' is not a finite number"),
+    EXPECT_NE(error_of("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")
+                  .find("line 2: 'nan' is not a finite number"),
               std::string::npos);
-    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1e999 0\nf 1 2 3\n").find("line 3: '1e999' is not a finite number"),
+    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1e999 0\nf 1 2 3\n")
+                  .find("line 3: '1e999' is not a finite number"),
               std::string::npos);
     EXPECT_NE(error_of("v 0 0 0\nvn inf 0 0\n").find("line 2:"), std::string::npos);
 }
 
 TEST_F(ObjTest, FaceWithFewerThanThreeVerticesRejected) {
     const std::string e = error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n");
-    EXPECT_NE(e.find("line 5: face has 2 vertex(es); a face needs at least 3"), std::string::npos) << e;
+    EXPECT_NE(e.find("line 5: face has 2 vertex(es); a face needs at least 3"), std::string::npos)
+        << e;
 }
 
 TEST_F(ObjTest, BinaryGarbageRejected) {
@@ -490,14 +516,17 @@ TEST_F(ObjTest, BinaryGarbageRejected) {
 TEST_F(ObjTest, TruncatedLastLineRejected) {
     EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1").find("line 3: 'v' needs 3 coordinates, found 2"),
               std::string::npos);
-    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -").find("line 4: expected an index"), std::string::npos);
+    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -").find("line 4: expected an index"),
+              std::string::npos);
     // A last line without a newline is fine when complete.
     EXPECT_EQ(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3"), "");
 }
 
 TEST_F(ObjTest, MalformedNumbersAndCornersRejected) {
-    EXPECT_NE(error_of("v 0 0 0\nv 1 0x 0\n").find("line 2: expected a number, found '0x'"), std::string::npos);
-    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3a\n").find("line 4: malformed face corner '3a'"),
+    EXPECT_NE(error_of("v 0 0 0\nv 1 0x 0\n").find("line 2: expected a number, found '0x'"),
+              std::string::npos);
+    EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3a\n")
+                  .find("line 4: malformed face corner '3a'"),
               std::string::npos);
     EXPECT_NE(error_of("v 0 0 0 1 2 3 4 5\n").find("line 1: too many numbers"), std::string::npos);
 }

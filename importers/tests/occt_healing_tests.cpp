@@ -1,5 +1,7 @@
 // Deferred light healing: the shapes a transfer hands to XSAlgo are healed afterwards, in
 // parallel, and HealedShapes maps part shapes and colored faces to their healed versions.
+#include <gtest/gtest.h>
+
 #include <BRepPrimAPI_MakeBox.hxx>
 #include <BRep_Builder.hxx>
 #include <Message_ProgressRange.hxx>
@@ -10,10 +12,8 @@
 #include <TopoDS_Iterator.hxx>
 #include <TopoDS_Solid.hxx>
 #include <XSAlgo.hxx>
-#include <gp_Trsf.hxx>
-#include <gtest/gtest.h>
-
 #include <filesystem>
+#include <gp_Trsf.hxx>
 #include <map>
 #include <set>
 
@@ -202,9 +202,9 @@ TEST(DeferredHealing, FaceColorsMatchHealingInsideTheTransfer) {
     const std::filesystem::path p =
         std::filesystem::path(CAD2SG_CORPUS_DIR) / "step" / "bug31670_russian.stp";
     if (!std::filesystem::exists(p)) GTEST_SKIP() << p << " not found";
-    auto colors = [&](int heal, ImportReport& rep) {
+    auto colors = [&](ShapeHealing heal, ImportReport& rep) {
         ImportOptions opt;
-        opt.linear_deflection = 2.0;
+        opt.linear_deflection = Deflection::relative(2.0);  // coarse: colours, not shapes
         opt.shape_healing = heal;
         const Scene s = import_file(p, opt, rep);
         std::map<std::string, std::vector<std::array<float, 3>>> by_mesh;
@@ -216,8 +216,8 @@ TEST(DeferredHealing, FaceColorsMatchHealingInsideTheTransfer) {
         return by_mesh;
     };
     ImportReport deferred_rep, full_rep;
-    const auto deferred = colors(2, deferred_rep);
-    const auto full = colors(1, full_rep);
+    const auto deferred = colors(ShapeHealing::Light, deferred_rep);
+    const auto full = colors(ShapeHealing::Full, full_rep);
     EXPECT_GT(deferred_rep.counts["healed_shapes"], 0);
     size_t multi = 0;
     for (const auto& [name, prims] : deferred) multi += prims.size() > 1 ? 1 : 0;

@@ -1,5 +1,7 @@
 // STEP and IGES importers: small shapes built with BRepPrimAPI, written with OpenCASCADE's
 // own XDE writers to a temporary file, imported back through import_file.
+#include <gtest/gtest.h>
+
 #include <BRepPrimAPI_MakeBox.hxx>
 #include <IGESCAFControl_Writer.hxx>
 #include <IGESControl_Controller.hxx>
@@ -18,12 +20,10 @@
 #include <XCAFDoc_ColorTool.hxx>
 #include <XCAFDoc_DocumentTool.hxx>
 #include <XCAFDoc_ShapeTool.hxx>
-#include <gp_Trsf.hxx>
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <fstream>
 #include <glm/glm.hpp>
+#include <gp_Trsf.hxx>
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
@@ -51,7 +51,7 @@ TopLoc_Location translation(double x, double y, double z) {
     return TopLoc_Location(t);
 }
 
-void write_step(const Handle(TDocStd_Document)& doc, const fs::path& p, const char* unit = "MM") {
+void write_step(const Handle(TDocStd_Document) & doc, const fs::path& p, const char* unit = "MM") {
     Message::DefaultMessenger()->ChangePrinters().Clear();  // keep test output readable
     STEPControl_Controller::Init();
     Interface_Static::SetCVal("write.step.unit", unit);
@@ -64,10 +64,6 @@ void write_step(const Handle(TDocStd_Document)& doc, const fs::path& p, const ch
 }
 
 Scene import(const fs::path& p, ImportReport& rep, ImportOptions opt = {}) {
-    if (opt.linear_deflection <= 0.0) {
-        opt.linear_deflection = 0.001;
-        opt.relative = true;
-    }
     return import_file(p, opt, rep);
 }
 
@@ -355,9 +351,13 @@ TEST(StepImporter, Utf8NamesStayUtf8AndCodePageCanBeForced) {
     ImportReport rep;
     EXPECT_EQ(part_name(import(p, rep)), utf8);
     // Latin-1 accents (isolated high bytes) are guessed as CP1252: "Rad\xE9" -> "Radé".
-    const fs::path q = step_box_named("cp1252.step", "Pi\xE8" "ce A");
+    const fs::path q = step_box_named("cp1252.step",
+                                      "Pi\xE8"
+                                      "ce A");
     ImportReport rep2;
-    EXPECT_EQ(part_name(import(q, rep2)), "Pi\xC3\xA8" "ce A");
+    EXPECT_EQ(part_name(import(q, rep2)),
+              "Pi\xC3\xA8"
+              "ce A");
     // Forced: the CP1251 bytes read as CP1252 give Latin letters.
     const fs::path r = step_box_named("forced.step", "\xD1\xE1");
     ImportOptions opt;
@@ -371,7 +371,7 @@ TEST(StepImporter, HealingOffAndOnGiveTheSameMeshAndBrepBounds) {
     size_t tris[2] = {0, 0};
     for (int heal = 0; heal <= 1; ++heal) {
         ImportOptions opt;
-        opt.shape_healing = heal;
+        opt.shape_healing = heal == 0 ? ShapeHealing::Off : ShapeHealing::Full;
         opt.compute_brep_bounds = true;
         ImportReport rep;
         const Scene s = import(p, rep, opt);
@@ -430,3 +430,41 @@ TEST(StepImporter, ImportsCloseTheirDocuments) {
     EXPECT_NE(error_of(empty), "(no error)");
     EXPECT_EQ(app->NbDocuments(), before);
 }
+
+#ifdef __linux__
+namespace {
+/// Bytes this process has had from read() calls so far (the kernel's count, all threads).
+int64_t bytes_read_by_process() {
+    std::ifstream io("/proc/self/io");
+    std::string key;
+    int64_t value = -1;
+    while (io >> key >> value)
+        if (key == "rchar:") return value;
+    return -1;
+}
+}  // namespace
+
+// Issue 16: the read stage reads the file once and every later stage (facts, code page,
+// tessellation scan, the Part 21 parser) works on that buffer; before, a plain B-rep file was
+// read about four times. Counted by the kernel: the bytes the process read during the import
+// (the 4 KiB sniffing head and the whole file once), measured on a second import so that
+// OpenCASCADE's one-time resource reads are not counted.
+TEST(StepImporter, PlainFileIsReadFromDiskOnce) {
+    const fs::path p = fs::path(CAD2SG_CORPUS_DIR) / "step" / "as1-oc-214-mat.stp";
+    if (!fs::exists(p)) GTEST_SKIP() << p << " not found";
+    const auto size = static_cast<int64_t>(fs::file_size(p));
+    {
+        ImportReport warm;
+        (void)import_file(p, ImportOptions{}, warm);
+    }
+    if (bytes_read_by_process() < 0) GTEST_SKIP() << "no /proc/self/io";
+    ImportReport rep;
+    const int64_t before = bytes_read_by_process();
+    const Scene s = import_file(p, ImportOptions{}, rep);
+    const int64_t read = bytes_read_by_process() - before;
+    EXPECT_GT(s.meshes.size(), 0u);
+    EXPECT_EQ(rep.counts.count("step_parser_fallbacks"), 0u) << "read by OpenCASCADE's parser";
+    EXPECT_GE(read, size);
+    EXPECT_LE(read, size + 4096 + 16384) << read << " bytes read for a " << size << "-byte file";
+}
+#endif

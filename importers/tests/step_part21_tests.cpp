@@ -1,27 +1,26 @@
 // cad2sg's Part 21 parser against OpenCASCADE's: the same records, and for every file the
 // same StepData model (every entity written back as text, every check message), or a fallback
 // to OpenCASCADE's parser that leaves the result OpenCASCADE's.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <Interface_Check.hxx>
 #include <Interface_ReportEntity.hxx>
 #include <STEPControl_Reader.hxx>
+#include <Standard_Failure.hxx>
 #include <StepData_StepWriter.hxx>
 #include <StepData_UndefinedEntity.hxx>
-#include <Standard_Failure.hxx>
 #include <XSControl_WorkSession.hxx>
-#include <gtest/gtest.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <new>
 #include <fstream>
 #include <iterator>
+#include <new>
 #include <random>
 #include <sstream>
 #include <string>
 #include <string_view>
-
-#include <unistd.h>
 
 #include "../src/step_part21.h"
 
@@ -56,8 +55,7 @@ std::string dump(const Handle(Interface_InterfaceModel) & model, bool deep) {
     out << "entities " << sm->NbEntities() << "\n";
     for (int i = 1; i <= sm->NbEntities(); ++i) {
         out << i << " " << sm->Value(i)->DynamicType()->Name() << "\n";
-        if (sm->Value(i)->IsKind(STANDARD_TYPE(StepData_UndefinedEntity)))
-            deep = false;
+        if (sm->Value(i)->IsKind(STANDARD_TYPE(StepData_UndefinedEntity))) deep = false;
     }
     if (deep) {
         try {  // under a memory limit (ulimit -v), the writer's runaway ends in an exception
@@ -120,7 +118,7 @@ std::string first_difference(const std::string& a, const std::string& b) {
 }
 
 class Part21Text : public ::testing::Test {
-protected:
+  protected:
     fs::path write(const std::string& name, const std::string& text) {
         const fs::path p = fs::temp_directory_path() /
                            ("cad2sg_part21_" + std::to_string(::getpid()) + "_" + name + ".stp");
@@ -158,7 +156,7 @@ protected:
             << name << ": " << first_difference(occt.model, ours.model);
     }
 
-private:
+  private:
     std::vector<fs::path> files_;
 };
 
@@ -339,9 +337,15 @@ TEST_F(Part21Text, RandomEditsOfRealFilesGiveTheSameModelWhenTaken) {
             const size_t at = rng() % text.size();
             const char ch = kAlphabet[rng() % kAlphabet.size()];
             switch (rng() % 3) {
-                case 0: text[at] = ch; break;
-                case 1: text.insert(text.begin() + static_cast<std::ptrdiff_t>(at), ch); break;
-                default: text.erase(at, 1 + rng() % 4); break;
+                case 0:
+                    text[at] = ch;
+                    break;
+                case 1:
+                    text.insert(text.begin() + static_cast<std::ptrdiff_t>(at), ch);
+                    break;
+                default:
+                    text.erase(at, 1 + rng() % 4);
+                    break;
             }
         }
         std::string why;

@@ -13,13 +13,38 @@
 
 namespace cad2sg {
 
-/// Options shared by all importers; each uses what applies to it.
+/// Linear deflection of the B-rep tessellation: an explicit value and what it is relative to.
+struct Deflection {
+    enum class Mode {
+        Relative,  ///< a fraction of each part's bounding-box diagonal (0 < value < 1)
+        Absolute,  ///< a distance in the file's model units (value > 0)
+    };
+    Mode mode = Mode::Relative;
+    double value = 0.001;
+
+    [[nodiscard]] static Deflection relative(double fraction) { return {Mode::Relative, fraction}; }
+    [[nodiscard]] static Deflection absolute(double distance) { return {Mode::Absolute, distance}; }
+    [[nodiscard]] bool is_relative() const { return mode == Mode::Relative; }
+};
+
+/// Shape healing (ShapeFix) of the STEP and IGES transfers.
+enum class ShapeHealing {
+    /// STEP: Light, read again with Full only if that gives no geometry; IGES: Full.
+    Auto,
+    Off,
+    /// OpenCASCADE's own, inside the transfer.
+    Full,
+    /// Without the costly self-intersection and small-geometry repairs, run after the
+    /// transfer on all cores.
+    Light,
+};
+
+/// Options shared by all importers, resolved once by the caller (cli/import_options.cpp
+/// for the command line); each importer uses what applies to it and derives no default of
+/// its own: the defaults are the member initialisers here.
 struct ImportOptions {
-    /// Linear deflection of the B-rep tessellation. With `relative` it is a fraction of each
-    /// part's bounding-box diagonal; otherwise an absolute distance in the file's model units.
-    /// 0 picks the default (relative 0.001).
-    double linear_deflection = 0.0;
-    bool relative = true;
+    /// Linear deflection of the B-rep tessellation (default: relative 0.001).
+    Deflection linear_deflection;
     /// Angular deflection in degrees.
     double angular_deflection_deg = 20.0;
     /// Tessellate unique shapes in parallel.
@@ -38,11 +63,8 @@ struct ImportOptions {
     /// than OpenCASCADE's flex/bison one and building the same model; files it does not
     /// take (syntax errors, scopes, ...) go to OpenCASCADE's. "occt": OpenCASCADE's always.
     std::string step_parser = "cad2sg";
-    /// Shape healing (ShapeFix after transfer): -1 auto (STEP: light, i.e. without the costly
-    /// self-intersection and small-geometry repairs, run after the transfer on all cores and
-    /// read again with full healing only if it gives no geometry; IGES: full), 0 off, 1 full
-    /// (OpenCASCADE's own, inside the transfer), 2 light.
-    int shape_healing = -1;
+    /// Shape healing of the STEP and IGES transfers.
+    ShapeHealing shape_healing = ShapeHealing::Auto;
     /// STEP/IGES: the 2D Delaunay algorithm of BRepMesh. "delabella" (default) is
     /// OpenCASCADE 7.6's faster one (half the meshing time on as1_motor.step); the faces it
     /// leaves untriangulated or whose triangles stray more than 1.5x the deflection from the
@@ -64,8 +86,8 @@ struct ImportReport {
     double read_seconds = 0.0;
     double tessellate_seconds = 0.0;
     double build_seconds = 0.0;
-    std::string format;                     ///< "STEP", "IGES", "OBJ", "glTF", ...
-    std::string unit;                       ///< the file's declared length unit, if known
+    std::string format;  ///< "STEP", "IGES", "OBJ", "glTF", ...
+    std::string unit;    ///< the file's declared length unit, if known
     double unit_to_metre = 1.0;
     /// Finer timings by stage ("parse", "transfer", "xcaf", "mesh", "scene", ...), seconds.
     std::map<std::string, double> stage_seconds;
@@ -85,7 +107,7 @@ struct ImportReport {
 };
 
 class Importer {
-public:
+  public:
     virtual ~Importer() = default;
     /// A short format name: "STEP", "IGES", "OBJ", "glTF".
     [[nodiscard]] virtual std::string_view format() const = 0;
