@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cad2sg/graph/vertex_normals.h"
 #include "cad2sg/render/errors.h"
 
 namespace cad2sg::render {
@@ -147,18 +148,10 @@ struct SceneRenderer::Impl {
             ranges[k].first_index = idx.size();
             std::vector<glm::vec3> normals = m.normals;
             if (normals.size() != m.positions.size()) {
-                // Area-weighted vertex normals from the winding.
+                // Area-weighted vertex normals from the winding (graph/vertex_normals.h).
                 normals.assign(m.positions.size(), glm::vec3(0.0f));
-                for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
-                    const glm::vec3 a = m.positions[m.indices[t]], b = m.positions[m.indices[t + 1]],
-                                    c = m.positions[m.indices[t + 2]];
-                    const glm::vec3 n = glm::cross(b - a, c - a);
-                    for (int j = 0; j < 3; ++j) normals[m.indices[t + j]] += n;
-                }
-                for (auto& n : normals) {
-                    const float l = glm::length(n);
-                    n = l > 0.0f ? n / l : glm::vec3(0.0f, 0.0f, 1.0f);
-                }
+                add_area_weighted_normals<glm::vec3>(m.positions, m.indices, normals);
+                for (auto& n : normals) n = unit_normal_or_up(n);
             }
             for (size_t v = 0; v < m.positions.size(); ++v) {
                 const glm::vec3& p = m.positions[v];
