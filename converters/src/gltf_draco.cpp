@@ -6,15 +6,15 @@
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
 #include <draco/mesh/mesh.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
 
-#include <spdlog/spdlog.h>
-
 #include "cad2sg/graph/errors.h"
+#include "gltf_buffers.h"
 
 namespace cad2sg::detail {
 namespace {
@@ -35,7 +35,7 @@ int add_float_attribute(draco::Mesh& dm, draco::GeometryAttribute::Type type, in
 /// by an exact packed cell key (21 bits per axis), looked up in the 2x2x2 cells nearest the
 /// query's corner, which is exact for distances up to `h`/2; beyond it the query scans every point.
 class PointGrid {
-public:
+  public:
     PointGrid(std::span<const glm::vec3> pts, const Aabb& box, double h)
         : pts_(pts), origin_(box.min), h_(std::max(h, box.diagonal() / double(1 << 20))) {
         cells_.reserve(pts.size());
@@ -46,12 +46,15 @@ public:
         // The 2x2x2 cells a sphere of radius h/2 around q can touch: exact up to h/2.
         const glm::dvec3 f = (glm::dvec3(q) - origin_) / h_ + 1.0;
         const glm::ivec3 c = cell(q);
-        const glm::ivec3 side(f.x - std::floor(f.x) < 0.5 ? -1 : 1, f.y - std::floor(f.y) < 0.5 ? -1 : 1,
+        const glm::ivec3 side(f.x - std::floor(f.x) < 0.5 ? -1 : 1,
+                              f.y - std::floor(f.y) < 0.5 ? -1 : 1,
                               f.z - std::floor(f.z) < 0.5 ? -1 : 1);
         double best = std::numeric_limits<double>::infinity();
         for (int k = 0; k < 8; ++k) {
-            const glm::ivec3 n = c + glm::ivec3(k & 1 ? side.x : 0, k & 2 ? side.y : 0, k & 4 ? side.z : 0);
-            if (glm::any(glm::lessThan(n, glm::ivec3(0))) || glm::any(glm::greaterThan(n, glm::ivec3(kMaxCell))))
+            const glm::ivec3 n =
+                c + glm::ivec3(k & 1 ? side.x : 0, k & 2 ? side.y : 0, k & 4 ? side.z : 0);
+            if (glm::any(glm::lessThan(n, glm::ivec3(0))) ||
+                glm::any(glm::greaterThan(n, glm::ivec3(kMaxCell))))
                 continue;
             const uint64_t key_n = key(n);
             auto it = std::lower_bound(cells_.begin(), cells_.end(), std::make_pair(key_n, 0u));
@@ -67,7 +70,7 @@ public:
     }
     mutable size_t scans = 0;
 
-private:
+  private:
     static constexpr int kMaxCell = (1 << 21) - 1;
     glm::ivec3 cell(const glm::vec3& p) const {
         const glm::dvec3 c = glm::floor((glm::dvec3(p) - origin_) / h_) + 1.0;  // one cell margin
@@ -90,15 +93,17 @@ DracoPrimitiveOutput draco_encode_primitive(const DracoPrimitiveInput& in,
     draco::Mesh dm;
     dm.set_num_points(n);
     DracoPrimitiveOutput out;
-    out.position_id = add_float_attribute(dm, draco::GeometryAttribute::POSITION, 3,
-                                          &in.positions[0].x, n);
+    out.position_id =
+        add_float_attribute(dm, draco::GeometryAttribute::POSITION, 3, &in.positions[0].x, n);
     if (in.normals.size() == n)
-        out.normal_id = add_float_attribute(dm, draco::GeometryAttribute::NORMAL, 3, &in.normals[0].x, n);
+        out.normal_id =
+            add_float_attribute(dm, draco::GeometryAttribute::NORMAL, 3, &in.normals[0].x, n);
     if (in.texcoords.size() == n)
         out.texcoord_id =
             add_float_attribute(dm, draco::GeometryAttribute::TEX_COORD, 2, &in.texcoords[0].x, n);
     if (in.colors.size() == n)
-        out.color_id = add_float_attribute(dm, draco::GeometryAttribute::COLOR, 4, &in.colors[0].x, n);
+        out.color_id =
+            add_float_attribute(dm, draco::GeometryAttribute::COLOR, 4, &in.colors[0].x, n);
     const size_t nf = in.indices.size() / 3;
     dm.SetNumFaces(nf);
     for (size_t f = 0; f < nf; ++f)
@@ -133,7 +138,8 @@ DracoPrimitiveOutput draco_encode_primitive(const DracoPrimitiveInput& in,
     out.decoded_faces = back->num_faces();
     out.decoded_positions.resize(out.decoded_points);
     for (uint32_t i = 0; i < out.decoded_points; ++i)
-        pa->ConvertValue<float, 3>(pa->mapped_index(draco::PointIndex(i)), &out.decoded_positions[i].x);
+        pa->ConvertValue<float, 3>(pa->mapped_index(draco::PointIndex(i)),
+                                   &out.decoded_positions[i].x);
 
     // Draco quantizes on a cube of the largest extent: a vertex moves at most 0.87 steps, so
     // cells of two steps find every true partner without a scan.
@@ -154,6 +160,50 @@ DracoPrimitiveOutput draco_encode_primitive(const DracoPrimitiveInput& in,
         for (const glm::vec3& p : out.decoded_positions) account(originals.nearest(p));
         if (originals.scans + decoded_grid.scans)
             spdlog::debug("Draco error: {} linear scans", originals.scans + decoded_grid.scans);
+    }
+    return out;
+}
+
+DracoMesh encode_draco_mesh(const Mesh& mesh, const GltfWriteOptions& opt) {
+    DracoMesh out;
+    const size_t nv = mesh.positions.size();
+    if (nv == 0 || mesh.indices.empty()) return out;
+    const bool has_n = out.has_n = mesh.normals.size() == nv;
+    const bool has_t = out.has_t = mesh.texcoords.size() == nv;
+    const bool has_c = out.has_c = mesh.colors.size() == nv;
+    for (uint32_t idx : mesh.indices)
+        if (idx >= nv) return out;  // build_primitives reports it
+    std::vector<uint32_t> remap(nv, UINT32_MAX);
+    for (const Primitive& p : mesh.primitives) {
+        if (p.index_count < 3 ||
+            static_cast<size_t>(p.first_index) + p.index_count > mesh.indices.size())
+            continue;
+        std::vector<glm::vec3> pos, nrm;
+        std::vector<glm::vec2> tex;
+        std::vector<glm::vec4> col;
+        std::vector<uint32_t> idx;
+        std::vector<uint32_t> used;
+        const uint32_t count = p.index_count - p.index_count % 3;
+        idx.reserve(count);
+        for (uint32_t k = 0; k < count; ++k) {
+            const uint32_t v = mesh.indices[p.first_index + k];
+            if (remap[v] == UINT32_MAX) {
+                remap[v] = static_cast<uint32_t>(used.size());
+                used.push_back(v);
+            }
+            idx.push_back(remap[v]);
+        }
+        for (uint32_t v : used) {
+            pos.push_back(mesh.positions[v]);
+            if (has_n) nrm.push_back(mesh.normals[v]);
+            if (has_t) tex.push_back(mesh.texcoords[v]);
+            if (has_c) col.push_back(mesh.colors[v]);
+            remap[v] = UINT32_MAX;  // reset for the next primitive
+        }
+        if (has_n) nrm = unit_normals(nrm, out.repaired_normals);
+        if (has_c) col = clamped_colors(col);
+        DracoPrimitiveInput in{pos, nrm, tex, col, idx};
+        out.prims.push_back({draco_encode_primitive(in, opt), p.material});
     }
     return out;
 }

@@ -1,14 +1,15 @@
 #pragma once
-/// Draco encoding of one glTF primitive for KHR_draco_mesh_compression (private to converters;
-/// Draco types never leave gltf_draco.cpp, STYLE.md rule 2).
-#include <glm/glm.hpp>
-
+/// Draco encoding for KHR_draco_mesh_compression (private to converters; Draco types never
+/// leave gltf_draco.cpp, STYLE.md rule 2): one primitive, and a whole mesh primitive by
+/// primitive (the glTF writer encodes the meshes in parallel, then places the bytes).
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <span>
 #include <vector>
 
 #include "cad2sg/converters/gltf_writer.h"
 #include "cad2sg/graph/aabb.h"
+#include "cad2sg/graph/mesh.h"
 
 namespace cad2sg::detail {
 
@@ -48,5 +49,20 @@ struct DracoPrimitiveOutput {
 /// Throws OutputError if Draco fails.
 DracoPrimitiveOutput draco_encode_primitive(const DracoPrimitiveInput& in,
                                             const GltfWriteOptions& opt);
+
+/// One primitive encoded by Draco, with its Scene material.
+struct DracoEncoded {
+    DracoPrimitiveOutput enc;
+    int32_t material = 0;
+};
+struct DracoMesh {
+    std::vector<DracoEncoded> prims;
+    size_t repaired_normals = 0;
+    bool has_n = false, has_t = false, has_c = false;
+};
+
+/// Draco: every primitive gets its own compacted vertex set, encoded on its own. Pure (no
+/// model state), so the meshes are encoded in parallel before the model is built.
+DracoMesh encode_draco_mesh(const Mesh& mesh, const GltfWriteOptions& opt);
 
 }  // namespace cad2sg::detail
