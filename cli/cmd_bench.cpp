@@ -105,13 +105,7 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
         nlohmann::json pj = nlohmann::json::parse(path.to_json());
         write_json(a.save_path, pj);
     }
-    render::BenchResult r;
-    try {
-        r = render::run_bench(s, path, bo);
-    } catch (const render::RenderError& e) {
-        spdlog::error("{}", e.what());
-        return 4;
-    }
+    const render::BenchResult r = render::run_bench(s, path, bo);  // RenderError: main, 4
     const SceneStats st = compute_stats(s);
 
     nlohmann::json j;

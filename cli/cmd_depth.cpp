@@ -58,13 +58,8 @@ int run_depth_cmd(DepthArgs& a, CLI::App& cmd) {
     o.egl_device = a.egl_device;
     Scene s = load_render_scene(a.file, a.opt, cmd);
     o.up = resolve_up(a.up, s);
-    render::DepthComplexityResult r;
-    try {
-        r = render::measure_depth_complexity(s, o);
-    } catch (const render::RenderError& e) {
-        spdlog::error("{}", e.what());
-        return 4;
-    }
+    // RenderError (no context) goes to main: exit 4.
+    const render::DepthComplexityResult r = render::measure_depth_complexity(s, o);
     const SceneStats st = compute_stats(s);
     nlohmann::json j = depth_complexity_json(r);
     j["file"] = a.file;

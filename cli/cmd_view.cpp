@@ -32,15 +32,10 @@ int run_view(ViewArgs& a, CLI::App& cmd) {
     vo.contribution_pixels = std::max(1, a.contribution);
     Scene s = load_render_scene(a.file, a.opt, cmd);
     vo.up = resolve_up(a.up, s);
-    try {
-        const render::FrameStats st = render::run_viewer(s, vo);
-        if (vo.frames > 0)
-            fmt::print("view: {} frames, last {:.2f} ms, {} parts, {} triangles, {} draw calls\n", st.frame + 1,
-                       st.wall_ms, st.parts_drawn, st.triangles, st.draw_calls);
-    } catch (const render::RenderError& e) {
-        spdlog::error("{}", e.what());
-        return 4;
-    }
+    const render::FrameStats st = render::run_viewer(s, vo);  // RenderError: main, exit 4
+    if (vo.frames > 0)
+        fmt::print("view: {} frames, last {:.2f} ms, {} parts, {} triangles, {} draw calls\n", st.frame + 1,
+                   st.wall_ms, st.parts_drawn, st.triangles, st.draw_calls);
     return 0;
 }
 

@@ -1,6 +1,8 @@
 // cad2sg: main() builds the CLI from the registered commands and maps typed exceptions to
 // exit codes with one clear line on stderr.
-//   0 ok, 1 internal error, 2 bad input file, 3 cannot write output, 64 usage error.
+//   0 ok, 1 internal error, 2 bad input file, 3 cannot write output, 4 no display or GL
+//   context (render::RenderError), 64 usage error. The one place errors become exit codes:
+//   commands throw, they do not map.
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -9,6 +11,9 @@
 
 #include "cad2sg/graph/errors.h"
 #include "command.h"
+#if CAD2SG_HAVE_RENDER
+#include "cad2sg/render/errors.h"
+#endif
 
 namespace cad2sg::cli {
 // The main job (`cad2sg FILE ...`), defined in cmd_export.cpp.
@@ -63,6 +68,11 @@ int main(int argc, char** argv) {
     } catch (const OutputError& e) {
         spdlog::error("{}", e.what());
         return 3;
+#if CAD2SG_HAVE_RENDER
+    } catch (const render::RenderError& e) {
+        spdlog::error("{}", e.what());
+        return 4;
+#endif
     } catch (const std::bad_alloc&) {
         spdlog::error("out of memory");
         return 1;
