@@ -19,7 +19,7 @@ PACKAGES=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format
   # stock baselines for the benchmarks
   occt-draw libocct-draw-dev assimp-utils libassimp-dev
 )
