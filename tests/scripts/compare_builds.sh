@@ -56,7 +56,9 @@ compare() {
         > "$WORK/$side/$name.out" 2> "$WORK/$side/$name.err"
       echo "exit $?" >> "$WORK/$side/$name.out"
       # Timings vary from run to run and the output paths by side: both become fixed text.
+      # (`convert` prints its build time in ms as the table's second column.)
       sed -E -i -e "s|$WORK/$side/|OUT/|g" -e 's/[0-9]+(\.[0-9]+)? ?(s|ms)\b/T/g' \
+        -e 's/^([a-z][a-z0-9:]*) +[0-9]+\.[0-9]+ /\1 T /' \
         "$WORK/$side/$name.err" "$WORK/$side/$name.out"
       if [ "${INFO:-0}" = 1 ]; then
         timeout 600 "$bin" info "$input" --json - "$@" 2> /dev/null | python3 -c "$STRIP_JSON"
