@@ -21,7 +21,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev python3
   # packaging (CPack DEB: dpkg-shlibdeps derives Depends) and the Python module
   dpkg-dev pybind11-dev python3-dev
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format
   # stock baselines for the benchmarks
   occt-draw libocct-draw-dev assimp-utils libassimp-dev
 )
