@@ -20,6 +20,7 @@
 #include "cad2sg/converters/gltf_writer.h"
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
+#include "batch.h"
 #include "command.h"
 
 namespace cad2sg::cli {
@@ -246,8 +247,12 @@ std::function<int()> setup_main_job(CLI::App& app) {
         ->check(CLI::Range(1, 64));
     add_draco_options(app, a->gltf, "Compress meshes with KHR_draco_mesh_compression");
     add_import_options(app, a->opt);
+    auto batch = add_batch_options(app);
 
-    return [a, &app]() -> int {
+    return [a, batch, &app]() -> int {
+        // Several inputs, a directory or a manifest: the isolated batch (batch.h).
+        if (batch_requested(a->files, *batch))
+            return run_batch(app, a->files, a->out, a->json, a->jobs, *batch);
         if (a->files.empty()) {
             std::fputs(app.help().c_str(), stdout);
             return 64;

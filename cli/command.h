@@ -32,6 +32,10 @@ nlohmann::json stats_json(const SceneStats& st);
 /// taken longer than a moment; thread-safe.
 ProgressFn make_progress(bool enabled);
 
+/// Batch workers: from now on make_progress returns `sink` (whatever `enabled` says), which
+/// streams the stages to the batch's parent instead of drawing on a terminal.
+void set_progress_sink(ProgressFn sink);
+
 /// Writes `j` to `path` atomically (pretty-printed); "-" writes to stdout.
 void write_json(const std::string& path, const nlohmann::json& j);
 

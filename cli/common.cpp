@@ -49,7 +49,17 @@ nlohmann::json stats_json(const SceneStats& st) {
     return j;
 }
 
+namespace {
+ProgressFn& progress_sink() {
+    static ProgressFn sink;
+    return sink;
+}
+}  // namespace
+
+void set_progress_sink(ProgressFn sink) { progress_sink() = std::move(sink); }
+
 ProgressFn make_progress(bool enabled) {
+    if (progress_sink()) return progress_sink();
     if (!enabled || !::isatty(STDERR_FILENO)) return {};
     struct State {
         std::mutex mu;

@@ -22,6 +22,8 @@ PACKAGES=(
   clang libclang-rt-14-dev
   # stock baselines for the benchmarks
   occt-draw libocct-draw-dev assimp-utils libassimp-dev
+  # the batch's Slurm test: a single-node cluster started by the test (tests/scripts/slurm_check.py)
+  slurm-wlm munge
 )
 
 SUDO=""

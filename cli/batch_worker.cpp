@@ -1,0 +1,261 @@
+// `cad2sg __batch-worker` (hidden): one worker process of the isolated batch (batch.cpp).
+// It converts files one after the other with the main job's own single-file path (so every
+// output has the bytes of `cad2sg FILE -o OUT` alone) and talks to its parent through pipes:
+//   stdin (fd 0)   jobs, one JSON object a line: {"id": K, "args": [...], "json": PATH}
+//   fd 3           events, one JSON object a line: ready, stage (the last stage reached,
+//                  with its fraction), done (exit code, error line, the JSON report, peak RSS)
+// stdout goes to /dev/null (the human summaries and OpenCASCADE's chatter), stderr to a log
+// file the parent reads when the worker dies. The parent sets RLIMIT_AS / RLIMIT_CORE before
+// exec, and kills the worker on timeout; a crash costs the file in flight only.
+//
+// Test builds (CAD2SG_TEST_HOOKS defined: the cad2sg_test_hooks executable, never the
+// installed cad2sg) honour CAD2SG_TEST_FAULT="KIND[@STAGE]=SUBSTRING;..." to make the
+// conversion of every input whose path contains SUBSTRING fail as KIND: segv (a write
+// through a null pointer), abort, stack (unbounded recursion), hang (sleeps forever), oom
+// (allocates and touches memory until the allocator gives up). STAGE: "read" (default, as
+// the file starts) or "tessellate" (on the importer's first tessellation progress).
+#include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <new>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cad2sg/graph/errors.h"
+#include "command.h"
+
+namespace cad2sg::cli {
+std::function<int()> setup_main_job(CLI::App& app);
+
+namespace {
+
+/// Writes whole event lines to fd 3; one lock so lines from tessellation threads never mix.
+class EventPipe {
+public:
+    void send(const nlohmann::json& j) {
+        std::string line = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+        line += '\n';
+        std::lock_guard lock(mu_);
+        const char* p = line.data();
+        size_t left = line.size();
+        while (left > 0) {
+            const ssize_t n = ::write(3, p, left);
+            if (n < 0) {
+                if (errno == EINTR) continue;
+                std::_Exit(0);  // the parent is gone: nothing left to report to
+            }
+            p += n;
+            left -= static_cast<size_t>(n);
+        }
+    }
+
+private:
+    std::mutex mu_;
+};
+
+/// Peak resident memory of this process since the last reset, in MiB (Linux VmHWM).
+double peak_rss_mb() {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+    return 0.0;
+}
+
+/// Resets VmHWM so that each file's peak is its own (Linux >= 4.0, "5" in clear_refs).
+void reset_peak_rss() {
+    const int fd = ::open("/proc/self/clear_refs", O_WRONLY | O_CLOEXEC);
+    if (fd < 0) return;
+    [[maybe_unused]] const ssize_t n = ::write(fd, "5", 1);
+    ::close(fd);
+}
+
+#ifdef CAD2SG_TEST_HOOKS
+struct Fault {
+    std::string kind, stage, match;
+};
+
+std::vector<Fault> faults_for(const std::string& input) {
+    std::vector<Fault> out;
+    const char* env = std::getenv("CAD2SG_TEST_FAULT");
+    if (!env) return out;
+    std::string spec = env;
+    size_t pos = 0;
+    while (pos <= spec.size()) {
+        const size_t end = std::min(spec.find(';', pos), spec.size());
+        const std::string item = spec.substr(pos, end - pos);
+        pos = end + 1;
+        const size_t eq = item.find('=');
+        if (eq == std::string::npos) continue;
+        Fault f;
+        f.kind = item.substr(0, eq);
+        f.match = item.substr(eq + 1);
+        f.stage = "read";
+        if (const size_t at = f.kind.find('@'); at != std::string::npos) {
+            f.stage = f.kind.substr(at + 1);
+            f.kind.resize(at);
+        }
+        if (!f.match.empty() && input.find(f.match) != std::string::npos) out.push_back(f);
+    }
+    return out;
+}
+
+[[gnu::noinline]] int overflow_stack(int depth) {
+    volatile char frame[4096];  // volatile: the frames stay, the recursion is not folded
+    frame[0] = static_cast<char>(depth);
+    return overflow_stack(depth + 1) + frame[0];
+}
+
+void inject(const Fault& f) {
+    if (f.kind == "segv") {
+        int* volatile null = nullptr;  // volatile pointer: a real store, not a folded trap
+        *null = 1;
+    } else if (f.kind == "abort") {
+        std::abort();
+    } else if (f.kind == "stack") {
+        overflow_stack(0);
+    } else if (f.kind == "hang") {
+        for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+    } else if (f.kind == "oom") {
+        std::vector<std::unique_ptr<char[]>> hog;
+        for (;;) {  // until RLIMIT_AS makes new throw std::bad_alloc
+            hog.emplace_back(new char[64u << 20]);
+            for (size_t i = 0; i < (64u << 20); i += 4096) hog.back()[i] = 1;
+        }
+    }
+}
+#endif
+
+struct Job {
+    int64_t id = -1;
+    std::string input;
+    std::string stage;
+    double fraction = 0.0;
+    std::chrono::steady_clock::time_point last_sent{};
+#ifdef CAD2SG_TEST_HOOKS
+    std::vector<Fault> faults;
+#endif
+};
+
+int run_worker() {
+    spdlog::set_level(spdlog::level::err);  // warnings travel in the JSON report
+    EventPipe events;
+    std::mutex job_mu;
+    Job job;
+    // The stage reached travels to the parent: on every change of stage and every 10 % or
+    // half second of progress within one (cheap enough for tessellation's worker threads).
+    set_progress_sink([&](std::string_view stage, double f) {
+        std::unique_lock lock(job_mu);
+#ifdef CAD2SG_TEST_HOOKS
+        for (const auto& fault : job.faults)
+            if (fault.stage == stage) {
+                lock.unlock();
+                inject(fault);
+            }
+#endif
+        const auto now = std::chrono::steady_clock::now();
+        if (stage == job.stage && f < 1.0 && f - job.fraction < 0.1 &&
+            now - job.last_sent < std::chrono::milliseconds(500))
+            return;
+        job.stage = std::string(stage);
+        job.fraction = f;
+        job.last_sent = now;
+        events.send({{"ev", "stage"}, {"id", job.id}, {"stage", job.stage}, {"fraction", f}});
+    });
+    events.send({{"ev", "ready"}, {"pid", ::getpid()}});
+
+    std::string line;
+    while (std::getline(std::cin, line)) {
+        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+        if (j.is_discarded()) return 64;
+        std::vector<std::string> args = j.at("args").get<std::vector<std::string>>();
+        const std::string json_path = j.at("json").get<std::string>();
+        {
+            std::lock_guard lock(job_mu);
+            job = Job{};
+            job.id = j.at("id").get<int64_t>();
+            job.input = args.empty() ? "" : args.back();  // after "--"
+            job.stage = "read";
+#ifdef CAD2SG_TEST_HOOKS
+            job.faults = faults_for(job.input);
+#endif
+        }
+        events.send({{"ev", "stage"}, {"id", job.id}, {"stage", "read"}, {"fraction", 0.0}});
+        reset_peak_rss();
+        const auto t0 = std::chrono::steady_clock::now();
+        int code = 0;
+        std::string error;
+        bool oom = false;
+        try {
+#ifdef CAD2SG_TEST_HOOKS
+            for (const auto& fault : job.faults)
+                if (fault.stage == "read") inject(fault);
+#endif
+            // Exactly what main() does for `cad2sg ARGS...`, minus the global flags.
+            CLI::App app{"cad2sg"};
+            std::function<int()> main_job = setup_main_job(app);
+            std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11's order
+            app.parse(reversed);
+            code = main_job();
+        } catch (const CLI::ParseError& e) {
+            code = 64;
+            error = e.what();
+        } catch (const UsageError& e) {
+            code = 64;
+            error = e.what();
+        } catch (const InputError& e) {
+            code = 2;
+            error = e.what();
+        } catch (const OutputError& e) {
+            code = 3;
+            error = e.what();
+        } catch (const std::bad_alloc&) {
+            code = 1;
+            oom = true;
+            error = "out of memory";
+        } catch (const std::exception& e) {
+            code = 1;
+            error = std::string("internal error: ") + e.what();
+        } catch (...) {
+            code = 1;
+            error = "internal error: unknown exception";
+        }
+        nlohmann::json done = {{"ev", "done"},
+                               {"id", job.id},
+                               {"code", code},
+                               {"error", error},
+                               {"oom", oom},
+                               {"peak_rss_mb", peak_rss_mb()},
+                               {"seconds", std::chrono::duration<double>(
+                                               std::chrono::steady_clock::now() - t0)
+                                               .count()}};
+        if (code == 0) {
+            std::ifstream in(json_path);
+            done["report"] = nlohmann::json::parse(in, nullptr, false);
+        }
+        ::unlink(json_path.c_str());
+        {
+            std::lock_guard lock(job_mu);
+            job.id = -1;
+        }
+        events.send(done);
+    }
+    return 0;
+}
+
+const bool registered = register_command(
+    "__batch-worker", "internal: a worker process of the isolated batch", [](CLI::App& cmd) {
+        cmd.group("");  // hidden from --help
+        return [] { return run_worker(); };
+    });
+
+}  // namespace
+}  // namespace cad2sg::cli

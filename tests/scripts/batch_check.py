@@ -1,0 +1,380 @@
+#!/usr/bin/env python3
+"""End-to-end checks of the isolated batch (cli/batch.h) with the real CLI on corpus files.
+
+  batch_check.py faults  CAD2SG CAD2SG_TEST_HOOKS CORPUS OUT_DIR
+  batch_check.py resume  CAD2SG CORPUS OUT_DIR
+  batch_check.py shard   CAD2SG CORPUS OUT_DIR
+  batch_check.py inputs  CAD2SG CORPUS OUT_DIR
+
+`faults` runs the test-hooks build (fault injection through CAD2SG_TEST_FAULT) on good corpus
+files mixed with files that crash, overflow the stack, abort, hang, exhaust memory, are
+unusable or vanish while the batch runs; `resume` kills a batch with SIGKILL halfway and
+reruns it; `shard` converts a batch as three shards and merges them; `inputs` covers
+directories with --include, manifests (lines, CSV, JSONL) and the usage errors.
+"""
+import csv
+import hashlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+# Small corpus files that convert (STEP B-rep, an assembly, AP242 tessellated, IGES).
+GOOD = ["step/screw.step", "step/bug24283_spheres.stp", "step/as1-oc-214-mat.stp",
+        "step/tessellated_tetrahedron_ap242.step", "iges/BIGES.igs", "step/bug28366_fuselage.stp"]
+VOLATILE = {"seconds", "stage_seconds", "peak_rss_mb", "resumed"}
+FAILURES = {"failed", "crashed", "timed_out", "out_of_memory"}
+
+
+def fail(msg):
+    print("FAIL: " + msg)
+    sys.exit(1)
+
+
+def run(cmd, env=None, timeout=300):
+    t0 = time.time()
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+    return p, time.time() - t0
+
+
+def sha(path):
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+def fresh(path):
+    shutil.rmtree(path, ignore_errors=True)
+    os.makedirs(path)
+    return path
+
+
+def temporaries(root):
+    return [os.path.join(d, f) for d, _, fs in os.walk(root) for f in fs if ".tmp-" in f]
+
+
+def comparable(summary, out_dir):
+    """A summary's per-file records without what varies from run to run, outputs relative."""
+    recs = []
+    for r in summary["files"]:
+        r = {k: v for k, v in r.items() if k not in VOLATILE}
+        r["output"] = os.path.relpath(r["output"], out_dir)
+        recs.append(r)
+    return recs, summary["counts"]
+
+
+def convert_alone(cad2sg, src, out):
+    p, _ = run([cad2sg, src, "-o", out])
+    if p.returncode != 0:
+        fail(f"{src} alone: exit {p.returncode}: {p.stderr[-300:]}")
+    return sha(out)
+
+
+def check_faults(cad2sg, hooks, corpus, out):
+    fresh(out)
+    src = fresh(os.path.join(out, "in"))
+    dest = os.path.join(out, "glb")
+    for g in GOOD:
+        shutil.copy(os.path.join(corpus, g), src)
+    screw = os.path.join(corpus, "step/screw.step")
+    # Each fault on a copy of a good file, so that only the injection makes it bad.
+    faults = {"crash_segv.step": ("segv@tessellate", "crashed", "SIGSEGV"),
+              "crash_stack.step": ("stack", "crashed", "SIGSEGV"),
+              "crash_abort.step": ("abort", "crashed", "SIGABRT"),
+              "hang.step": ("hang", "timed_out", None),
+              "hog.step": ("oom", "out_of_memory", None)}
+    for name in faults:
+        shutil.copy(screw, os.path.join(src, name))
+    text = open(os.path.join(corpus, "step/as1-oc-214-mat.stp"), "rb").read()
+    open(os.path.join(src, "cut.stp"), "wb").write(text[: len(text) // 3])
+    open(os.path.join(src, "empty.stp"), "wb").close()
+    open(os.path.join(src, "garbage.igs"), "wb").write(b"\x00\x01 not a CAD file\n" * 50)
+    # Sorted last: still waiting when the first file is reported, then deleted.
+    shutil.copy(screw, os.path.join(src, "zz_vanishing.step"))
+    spec = ";".join(f"{kind}=/{name}" for name, (kind, _, _) in faults.items())
+    env = dict(os.environ, CAD2SG_TEST_FAULT=spec)
+    summary_path = os.path.join(out, "summary.json")
+    csv_path = os.path.join(out, "summary.csv")
+    cmd = [hooks, src, "-o", dest, "--json", summary_path, "--csv", csv_path, "--jobs", "2",
+           "--timeout", "4", "--max-memory", "1536", "--worker-files", "4"]
+    t0 = time.time()
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = p.stdout.readline()
+    os.remove(os.path.join(src, "zz_vanishing.step"))
+    rest, err = p.communicate(timeout=300)
+    secs = time.time() - t0
+    if p.returncode != 5:
+        fail(f"expected exit 5 (some files failed), got {p.returncode}: {err[-500:]}")
+    s = json.load(open(summary_path))
+    by_name = {os.path.basename(r["input"]): r for r in s["files"]}
+    expect = {os.path.basename(g): {"ok", "warnings"} for g in GOOD}
+    for name, (_, status, _) in faults.items():
+        expect[name] = {status}
+    for name in ("cut.stp", "empty.stp", "garbage.igs", "zz_vanishing.step"):
+        expect[name] = {"failed"}
+    if sorted(by_name) != sorted(expect):
+        fail(f"summary lists {sorted(by_name)}, expected {sorted(expect)}")
+    for name, want in expect.items():
+        r = by_name[name]
+        if r["status"] not in want:
+            fail(f"{name}: status {r['status']} ({r.get('error', '')}), expected {want}")
+    for name, (_, status, sig) in faults.items():
+        r = by_name[name]
+        if sig and r.get("signal") != sig:
+            fail(f"{name}: signal {r.get('signal')}, expected {sig}")
+        if not r.get("stage"):
+            fail(f"{name}: no stage reported")
+    if by_name["crash_segv.step"]["stage"] != "tessellate":
+        fail(f"the crash in tessellation is reported in stage {by_name['crash_segv.step']['stage']}")
+    for name in ("cut.stp", "empty.stp", "garbage.igs", "zz_vanishing.step"):
+        if by_name[name].get("exit_code") != 2 or name not in by_name[name].get("error", ""):
+            fail(f"{name}: expected exit_code 2 and the file named, got {by_name[name]}")
+    if "exist" not in by_name["zz_vanishing.step"]["error"]:
+        fail(f"the vanished file's error: {by_name['zz_vanishing.step']['error']}")
+    if s["counts"]["crashed"] != 3 or s["failed"] != 9 or s["converted"] != len(GOOD):
+        fail(f"counts {s['counts']}, failed {s['failed']}, converted {s['converted']}")
+    for name in ("crash_segv", "hang", "cut"):
+        if name not in err:
+            fail(f"{name} is not reported on stderr")
+    written = sorted(os.listdir(dest))
+    want = sorted(os.path.splitext(os.path.basename(g))[0] + ".glb" for g in GOOD)
+    if written != want:
+        fail(f"outputs {written}, expected only the good files' {want}")
+    if temporaries(out):
+        fail(f"partial outputs survive: {temporaries(out)}")
+    alone = fresh(os.path.join(out, "alone"))
+    for g in GOOD:
+        name = os.path.splitext(os.path.basename(g))[0] + ".glb"
+        if convert_alone(cad2sg, os.path.join(corpus, g), os.path.join(alone, name)) != sha(os.path.join(dest, name)):
+            fail(f"{g}: the batch wrote other bytes than converting it alone")
+    rows = list(csv.DictReader(open(csv_path)))
+    if sorted(r["status"] for r in rows) != sorted(r["status"] for r in s["files"]):
+        fail("the CSV summary disagrees with the JSON one")
+    print(f"ok faults: {len(GOOD)} good files byte-identical to alone, 3 crashes (SIGSEGV in "
+          f"tessellate, stack overflow, SIGABRT), a hang timed out, memory exhausted, 4 unusable "
+          f"or vanished files reported, exit 5, no partial output ({secs:.1f} s)")
+    # A rerun converts nothing: done files are skipped, failed ones kept (not retried).
+    p2, secs2 = run(cmd, env=env)
+    if p2.returncode != 5 or "9 failed" not in p2.stdout or "already done" not in p2.stdout:
+        fail(f"rerun: exit {p2.returncode}, {p2.stdout[-300:]}")
+    if any(not r.get("resumed") for r in json.load(open(summary_path))["files"]):
+        fail("rerun converted a file again")
+    print(f"ok rerun: every file taken from the journal, none converted ({secs2:.1f} s)")
+    # --retry-failed redoes the failed ones; with the faults gone, the copies convert.
+    os.remove(os.path.join(src, "cut.stp"))
+    p3, _ = run(cmd + ["--retry-failed"], env=dict(os.environ))
+    s3 = json.load(open(summary_path))
+    st = {os.path.basename(r["input"]): (r["status"], bool(r.get("resumed"))) for r in s3["files"]}
+    for name in faults:
+        if st[name] != ("ok", False):
+            fail(f"--retry-failed: {name} is {st[name]}, expected converted again")
+    if st["screw.step"] != ("ok", True):
+        fail(f"--retry-failed converted a done file again: {st['screw.step']}")
+    if "cut.stp" in st:
+        fail("a deleted input is still in the summary")
+    print("ok --retry-failed: failed files redone, done ones kept")
+
+
+def make_inputs(corpus, src, copies):
+    """`copies` x GOOD into src (distinct names): a batch with several seconds of work."""
+    fresh(src)
+    for c in range(copies):
+        for g in GOOD:
+            base, ext = os.path.splitext(os.path.basename(g))
+            shutil.copy(os.path.join(corpus, g), os.path.join(src, f"{base}-{c}{ext}"))
+
+
+def stat_outputs(dest):
+    return {f: (os.stat(os.path.join(dest, f)).st_ino, os.stat(os.path.join(dest, f)).st_mtime_ns)
+            for f in os.listdir(dest) if f.endswith(".glb")}
+
+
+def check_resume(cad2sg, corpus, out):
+    fresh(out)
+    src = os.path.join(out, "in")
+    make_inputs(corpus, src, 3)
+    os.makedirs(os.path.join(src, "bad"))
+    open(os.path.join(src, "bad", "cut.stp"), "wb").write(b"ISO-10303-21;\nHEADER;\n")
+    n = 3 * len(GOOD) + 1
+    # Uninterrupted reference.
+    ref = os.path.join(out, "ref")
+    p, secs = run([cad2sg, src, "-o", ref, "--json", os.path.join(out, "ref.json"), "--jobs", "2"])
+    if p.returncode != 5:
+        fail(f"reference batch: exit {p.returncode}: {p.stderr[-300:]}")
+    ref_sum = json.load(open(os.path.join(out, "ref.json")))
+    # The same batch, killed with SIGKILL once a third of the files are in the journal.
+    dest = os.path.join(out, "glb")
+    summary = os.path.join(out, "run.json")
+    journal = os.path.join(dest, ".cad2sg-batch", "journal.jsonl")
+    cmd = [cad2sg, src, "-o", dest, "--json", summary, "--jobs", "2"]
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if os.path.exists(journal) and len(open(journal).read().splitlines()) >= n // 3:
+            break
+        time.sleep(0.02)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    lines = [json.loads(l) for l in open(journal).read().splitlines()]
+    if not (n // 3 <= len(lines) < n):
+        fail(f"the kill did not land halfway: {len(lines)} of {n} files in the journal")
+    before = stat_outputs(dest)
+    journaled = {os.path.basename(r["output"]) for r in lines if r["status"] == "ok"}
+    time.sleep(0.5)  # workers die with their parent (PR_SET_PDEATHSIG): nothing more appears
+    if stat_outputs(dest) != before:
+        fail("outputs changed after the parent was killed (orphaned workers)")
+    p, secs2 = run(cmd)
+    if p.returncode != 5:
+        fail(f"rerun: exit {p.returncode}: {p.stderr[-300:]}")
+    after = stat_outputs(dest)
+    for f in journaled:
+        if after.get(f) != before.get(f):
+            fail(f"{f} was converted twice")
+    lines2 = [json.loads(l) for l in open(journal).read().splitlines()]
+    keys = [r["input"] for r in lines2]
+    if sorted(set(keys)) != sorted(keys) or len(keys) != n:
+        fail(f"journal: {len(keys)} lines for {n} files, a file recorded twice or missing")
+    if temporaries(dest):
+        fail(f"partial outputs survive: {temporaries(dest)}")
+    got = comparable(json.load(open(summary)), dest)
+    want = comparable(ref_sum, ref)
+    for g in got[0]:
+        g.pop("input_mtime_ns", None)
+    for w in want[0]:
+        w.pop("input_mtime_ns", None)
+    if got != want:
+        fail(f"the resumed summary differs from the uninterrupted one:\n{got}\n---\n{want}")
+    for f in after:
+        if sha(os.path.join(dest, f)) != sha(os.path.join(ref, f)):
+            fail(f"{f}: resumed and uninterrupted batches wrote other bytes")
+    print(f"ok resume: SIGKILL after {len(lines)} of {n} files, rerun converted the other "
+          f"{n - len(lines)} only, summary equal to an uninterrupted run ({secs:.1f} s, rerun {secs2:.1f} s)")
+    # SIGTERM: exit 143, a consistent summary with the files not started.
+    dest3 = os.path.join(out, "term")
+    s3 = os.path.join(out, "term.json")
+    p = subprocess.Popen([cad2sg, src, "-o", dest3, "--json", s3, "--jobs", "1"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    j3 = os.path.join(dest3, ".cad2sg-batch", "journal.jsonl")
+    while not (os.path.exists(j3) and len(open(j3).read().splitlines()) >= 2):
+        time.sleep(0.02)
+    p.send_signal(signal.SIGTERM)
+    if p.wait(timeout=30) != 143:
+        fail(f"SIGTERM: exit {p.returncode}, expected 143")
+    t = json.load(open(s3))
+    st = [r["status"] for r in t["files"]]
+    if t["complete"] or "not_started" not in st or len(st) != n or not set(st) <= {"ok", "warnings", "failed", "not_started"}:
+        fail(f"SIGTERM summary: complete={t['complete']}, statuses {st}")
+    if temporaries(dest3):
+        fail(f"SIGTERM left partial outputs: {temporaries(dest3)}")
+    print(f"ok SIGTERM: exit 143, summary lists {st.count('not_started')} files not started, no partial output")
+
+
+def check_shard(cad2sg, corpus, out):
+    fresh(out)
+    src = os.path.join(out, "in")
+    make_inputs(corpus, src, 2)
+    local = os.path.join(out, "local")
+    p, _ = run([cad2sg, src, "-o", local, "--json", os.path.join(out, "local.json")])
+    if p.returncode != 0:
+        fail(f"local batch: exit {p.returncode}: {p.stderr[-300:]}")
+    dest = os.path.join(out, "sharded")
+    parts = []
+    for k in (1, 2, 3):
+        sj = os.path.join(out, f"shard{k}.json")
+        p, _ = run([cad2sg, src, "-o", dest, "--shard", f"{k}/3", "--json", sj])
+        if p.returncode != 0:
+            fail(f"shard {k}/3: exit {p.returncode}: {p.stderr[-300:]}")
+        parts.append(json.load(open(sj)))
+    inputs = [r["input"] for s in parts for r in s["files"]]
+    if sorted(inputs) != sorted(set(inputs)) or len(inputs) != 2 * len(GOOD):
+        fail("the shards do not convert each file exactly once")
+    sizes = [sum(r["input_bytes"] for r in s["files"]) for s in parts]
+    biggest = max(r["input_bytes"] for s in parts for r in s["files"])
+    if max(sizes) - min(sizes) > biggest:
+        fail(f"shards unbalanced by size: {sizes}")
+    merged = os.path.join(out, "merged.json")
+    p, _ = run([cad2sg, "batch-merge"] + [os.path.join(out, f"shard{k}.json") for k in (1, 2, 3)]
+               + ["--json", merged])
+    if p.returncode != 0:
+        fail(f"batch-merge: exit {p.returncode}: {p.stderr[-300:]}")
+    if comparable(json.load(open(merged)), dest) != comparable(json.load(open(os.path.join(out, "local.json"))), local):
+        fail("the merged summary differs from the local batch's")
+    p, _ = run([cad2sg, "batch-merge", os.path.join(out, "shard1.json"), os.path.join(out, "shard2.json")])
+    if p.returncode != 2 or "missing" not in p.stderr:
+        fail(f"merge without shard 3: exit {p.returncode}, {p.stderr[-200:]}")
+    p, _ = run([cad2sg, "batch-merge", os.path.join(out, "shard1.json"), os.path.join(out, "shard1.json"),
+                os.path.join(out, "shard2.json")])
+    if p.returncode != 2:
+        fail(f"merge with a shard twice: exit {p.returncode}")
+    print(f"ok shard: 3 shards (bytes {sizes}) convert every file once; merge equals the local batch")
+
+
+def check_inputs(cad2sg, corpus, out):
+    fresh(out)
+    src = fresh(os.path.join(out, "tree"))
+    os.makedirs(os.path.join(src, "a", "b"))
+    shutil.copy(os.path.join(corpus, "step/screw.step"), os.path.join(src, "a", "b", "screw.step"))
+    shutil.copy(os.path.join(corpus, "iges/BIGES.igs"), os.path.join(src, "a", "biges.igs"))
+    open(os.path.join(src, "notes.txt"), "w").write("not an input\n")
+    dest = os.path.join(out, "mirror")
+    p, _ = run([cad2sg, src, "-o", dest, "--json", "-"])
+    if p.returncode != 0:
+        fail(f"directory batch: exit {p.returncode}: {p.stderr[-300:]}")
+    s = json.loads(p.stdout)  # with --json -, stdout is the JSON alone
+    outs = sorted(os.path.relpath(r["output"], dest) for r in s["files"])
+    if outs != ["a/b/screw.glb", "a/biges.glb"] or not os.path.exists(os.path.join(dest, "a/b/screw.glb")):
+        fail(f"outputs do not mirror the input tree: {outs}")
+    p, _ = run([cad2sg, src, "-o", os.path.join(out, "only"), "--include", "*.igs", "--json", "-"])
+    if [os.path.basename(r["input"]) for r in json.loads(p.stdout)["files"]] != ["biges.igs"]:
+        fail("--include '*.igs' did not filter")
+    screw = os.path.join(corpus, "step/screw.step")
+    man = os.path.join(out, "list.txt")
+    open(man, "w").write(f"# a comment\n{screw}\n\ntree/a/biges.igs\n")
+    p, _ = run([cad2sg, "--manifest", man, "-o", os.path.join(out, "m1"), "--json", "-"])
+    if p.returncode != 0 or len(json.loads(p.stdout)["files"]) != 2:
+        fail(f"plain manifest: exit {p.returncode}: {p.stderr[-300:]}")
+    mcsv = os.path.join(out, "list.csv")
+    open(mcsv, "w").write(f"input,output,options\n{screw},x/coarse.glb,--angular 45\n{screw},fine.glb,\n")
+    p, _ = run([cad2sg, "--manifest", mcsv, "-o", os.path.join(out, "m2"), "--json", "-"])
+    if p.returncode != 0:
+        fail(f"CSV manifest: exit {p.returncode}: {p.stderr[-300:]}")
+    r = {os.path.basename(f["output"]): f for f in json.loads(p.stdout)["files"]}
+    if sorted(r) != ["coarse.glb", "fine.glb"] or r["coarse.glb"]["triangles"] >= r["fine.glb"]["triangles"]:
+        fail(f"CSV manifest: per-file outputs/options not applied: {r}")
+    if r["coarse.glb"]["options_hash"] == r["fine.glb"]["options_hash"]:
+        fail("per-file options do not change the options hash")
+    alone = os.path.join(out, "coarse-alone.glb")
+    run([cad2sg, screw, "--angular", "45", "-o", alone])
+    if sha(alone) != sha(os.path.join(out, "m2", "x", "coarse.glb")):
+        fail("the manifest's per-file options gave other bytes than the same options alone")
+    mj = os.path.join(out, "list.jsonl")
+    open(mj, "w").write(json.dumps({"input": screw, "output": "j.glb", "options": ["--angular", "45"]}) + "\n")
+    p, _ = run([cad2sg, "--manifest", mj, "-o", os.path.join(out, "m3")])
+    if p.returncode != 0 or sha(os.path.join(out, "m3", "j.glb")) != sha(alone):
+        fail(f"JSONL manifest: exit {p.returncode}: {p.stderr[-300:]}")
+    for args, what in (([screw, screw, "-o", os.path.join(out, "twice")], "two inputs, one output"),
+                       ([screw, src, "-o", os.path.join(out, "x.glb")], "-o naming a file"),
+                       ([src, "-o", os.path.join(out, "s"), "--shard", "4/3"], "bad --shard")):
+        p, _ = run([cad2sg] + args)
+        if p.returncode != 64:
+            fail(f"{what}: expected exit 64, got {p.returncode}")
+    p, _ = run([cad2sg, "--help"])
+    if "5 some files failed" not in p.stdout or "--max-memory" not in p.stdout:
+        fail("--help does not document the batch options and exit code")
+    print("ok inputs: directory mirrored, --include, plain/CSV/JSONL manifests with per-file "
+          "outputs and options, usage errors, --help")
+
+
+if __name__ == "__main__":
+    mode = sys.argv[1]
+    if mode == "faults":
+        check_faults(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5])
+    elif mode == "resume":
+        check_resume(sys.argv[2], sys.argv[3], sys.argv[4])
+    elif mode == "shard":
+        check_shard(sys.argv[2], sys.argv[3], sys.argv[4])
+    elif mode == "inputs":
+        check_inputs(sys.argv[2], sys.argv[3], sys.argv[4])
+    else:
+        fail("unknown mode " + mode)
