@@ -7,7 +7,8 @@
 # assemblies (`cad2sg samples` at several seeds and scales). The configurations are
 # interleaved in every round; the table shows medians over the rounds and ratios of those
 # medians, plus the peak memory per file from the isolated batch's summary. Not a test.
-#   [ROUNDS=3] [SAMPLES=300] [DEFL=1.0] bench/batch_bench.sh [CAD2SG]
+#   [ROUNDS=3] [SAMPLES=300] [DEFL=1.0] [CORPUS_MAX_KB=0] bench/batch_bench.sh [CAD2SG]
+# CORPUS_MAX_KB > 0 keeps the corpus files up to that size (a shorter run).
 set -euo pipefail
 CAD2SG=$(realpath "${1:-build/cli/cad2sg}")
 ROUNDS=${ROUNDS:-3}
@@ -20,7 +21,11 @@ now() { date +%s.%N; }
 
 # The corpus batch: the STEP files that convert (bug32314_corrupted is kept: it fails fast).
 mkdir -p "$OUT/corpus"
-for f in "$CORPUS"/step/*.st*p; do ln -s "$f" "$OUT/corpus/"; done
+CORPUS_MAX_KB=${CORPUS_MAX_KB:-0}
+for f in "$CORPUS"/step/*.st*p; do
+  if [ "$CORPUS_MAX_KB" -gt 0 ] && [ "$(stat -c %s "$f")" -gt $((CORPUS_MAX_KB * 1024)) ]; then continue; fi
+  ln -s "$f" "$OUT/corpus/"
+done
 # The generated batch: SAMPLES small assemblies, cycling samples, seeds and scales.
 mkdir -p "$OUT/gen"
 names=(gearbox picker city boombox)

@@ -359,7 +359,11 @@ public:
             json j = json::parse(line, nullptr, false);
             if (j.is_discarded() || !j.is_object() || !j.contains("input") || !j.contains("output"))
                 continue;
-            recs[key(j["input"].get<std::string>(), j["output"].get<std::string>())] = std::move(j);
+            if (!j["input"].is_string() || !j["output"].is_string()) continue;
+            // The key first: json's operator= takes its argument by value, so it would be
+            // moved from before the left side is evaluated (C++17 order).
+            const std::string k = key(j["input"].get<std::string>(), j["output"].get<std::string>());
+            recs[k] = std::move(j);
         }
         return recs;
     }

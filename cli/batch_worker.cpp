@@ -12,7 +12,7 @@
 // installed cad2sg) honour CAD2SG_TEST_FAULT="KIND[@STAGE]=SUBSTRING;..." to make the
 // conversion of every input whose path contains SUBSTRING fail as KIND: segv (a write
 // through a null pointer), abort, stack (unbounded recursion), hang (sleeps forever), oom
-// (allocates and touches memory until the allocator gives up). STAGE: "read" (default, as
+// (allocates until the allocator gives up). STAGE: "read" (default, as
 // the file starts) or "tessellate" (on the importer's first tessellation progress).
 #include <fcntl.h>
 #include <spdlog/spdlog.h>
@@ -78,10 +78,11 @@ void reset_peak_rss() {
     ::close(fd);
 }
 
-#ifdef CAD2SG_TEST_HOOKS
 struct Fault {
     std::string kind, stage, match;
 };
+
+#ifdef CAD2SG_TEST_HOOKS
 
 std::vector<Fault> faults_for(const std::string& input) {
     std::vector<Fault> out;
@@ -108,7 +109,10 @@ std::vector<Fault> faults_for(const std::string& input) {
     return out;
 }
 
+volatile bool g_stack_bottom = false;  // never set: keeps the recursion unbounded, unwarned
+
 [[gnu::noinline]] int overflow_stack(int depth) {
+    if (g_stack_bottom) return depth;
     volatile char frame[4096];  // volatile: the frames stay, the recursion is not folded
     frame[0] = static_cast<char>(depth);
     return overflow_stack(depth + 1) + frame[0];
@@ -116,7 +120,9 @@ std::vector<Fault> faults_for(const std::string& input) {
 
 void inject(const Fault& f) {
     if (f.kind == "segv") {
-        int* volatile null = nullptr;  // volatile pointer: a real store, not a folded trap
+        // Volatile pointer to volatile: the store is emitted (GCC drops a plain store through
+        // a pointer it can prove null) and faults at address 0.
+        volatile int* volatile null = nullptr;
         *null = 1;
     } else if (f.kind == "abort") {
         std::abort();
@@ -125,11 +131,10 @@ void inject(const Fault& f) {
     } else if (f.kind == "hang") {
         for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
     } else if (f.kind == "oom") {
+        // Until RLIMIT_AS makes new throw std::bad_alloc. The limit counts address space, so
+        // the pages are not touched (which would only slow the test on a loaded machine).
         std::vector<std::unique_ptr<char[]>> hog;
-        for (;;) {  // until RLIMIT_AS makes new throw std::bad_alloc
-            hog.emplace_back(new char[64u << 20]);
-            for (size_t i = 0; i < (64u << 20); i += 4096) hog.back()[i] = 1;
-        }
+        for (;;) hog.emplace_back(new char[64u << 20]);
     }
 }
 #endif
@@ -154,21 +159,26 @@ int run_worker() {
     // half second of progress within one (cheap enough for tessellation's worker threads).
     set_progress_sink([&](std::string_view stage, double f) {
         std::unique_lock lock(job_mu);
+        const Fault* fault = nullptr;  // a test fault of this stage: injected once reported
 #ifdef CAD2SG_TEST_HOOKS
-        for (const auto& fault : job.faults)
-            if (fault.stage == stage) {
-                lock.unlock();
-                inject(fault);
-            }
+        for (const auto& x : job.faults)
+            if (x.stage == stage) fault = &x;
 #endif
         const auto now = std::chrono::steady_clock::now();
-        if (stage == job.stage && f < 1.0 && f - job.fraction < 0.1 &&
+        if (!fault && stage == job.stage && f < 1.0 && f - job.fraction < 0.1 &&
             now - job.last_sent < std::chrono::milliseconds(500))
             return;
         job.stage = std::string(stage);
         job.fraction = f;
         job.last_sent = now;
         events.send({{"ev", "stage"}, {"id", job.id}, {"stage", job.stage}, {"fraction", f}});
+#ifdef CAD2SG_TEST_HOOKS
+        if (fault) {
+            const Fault copy = *fault;
+            lock.unlock();
+            inject(copy);
+        }
+#endif
     });
     events.send({{"ev", "ready"}, {"pid", ::getpid()}});
 

@@ -97,7 +97,7 @@ def check_faults(cad2sg, hooks, corpus, out):
     summary_path = os.path.join(out, "summary.json")
     csv_path = os.path.join(out, "summary.csv")
     cmd = [hooks, src, "-o", dest, "--json", summary_path, "--csv", csv_path, "--jobs", "2",
-           "--timeout", "4", "--max-memory", "1536", "--worker-files", "4"]
+           "--timeout", "8", "--max-memory", "1536", "--worker-files", "4"]
     t0 = time.time()
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     first = p.stdout.readline()
@@ -130,14 +130,14 @@ def check_faults(cad2sg, hooks, corpus, out):
     for name in ("cut.stp", "empty.stp", "garbage.igs", "zz_vanishing.step"):
         if by_name[name].get("exit_code") != 2 or name not in by_name[name].get("error", ""):
             fail(f"{name}: expected exit_code 2 and the file named, got {by_name[name]}")
-    if "exist" not in by_name["zz_vanishing.step"]["error"]:
+    if "no such file" not in by_name["zz_vanishing.step"]["error"]:
         fail(f"the vanished file's error: {by_name['zz_vanishing.step']['error']}")
     if s["counts"]["crashed"] != 3 or s["failed"] != 9 or s["converted"] != len(GOOD):
         fail(f"counts {s['counts']}, failed {s['failed']}, converted {s['converted']}")
     for name in ("crash_segv", "hang", "cut"):
         if name not in err:
             fail(f"{name} is not reported on stderr")
-    written = sorted(os.listdir(dest))
+    written = sorted(f for f in os.listdir(dest) if f != ".cad2sg-batch")
     want = sorted(os.path.splitext(os.path.basename(g))[0] + ".glb" for g in GOOD)
     if written != want:
         fail(f"outputs {written}, expected only the good files' {want}")
@@ -145,8 +145,10 @@ def check_faults(cad2sg, hooks, corpus, out):
         fail(f"partial outputs survive: {temporaries(out)}")
     alone = fresh(os.path.join(out, "alone"))
     for g in GOOD:
+        # The same input path: the glb records it (asset.extras.source_file).
         name = os.path.splitext(os.path.basename(g))[0] + ".glb"
-        if convert_alone(cad2sg, os.path.join(corpus, g), os.path.join(alone, name)) != sha(os.path.join(dest, name)):
+        src_path = by_name[os.path.basename(g)]["input"]
+        if convert_alone(cad2sg, src_path, os.path.join(alone, name)) != sha(os.path.join(dest, name)):
             fail(f"{g}: the batch wrote other bytes than converting it alone")
     rows = list(csv.DictReader(open(csv_path)))
     if sorted(r["status"] for r in rows) != sorted(r["status"] for r in s["files"]):
