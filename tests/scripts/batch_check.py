@@ -156,9 +156,10 @@ def check_faults(cad2sg, hooks, corpus, out):
     print(f"ok faults: {len(GOOD)} good files byte-identical to alone, 3 crashes (SIGSEGV in "
           f"tessellate, stack overflow, SIGABRT), a hang timed out, memory exhausted, 4 unusable "
           f"or vanished files reported, exit 5, no partial output ({secs:.1f} s)")
-    # A rerun converts nothing: done files are skipped, failed ones kept (not retried).
+    # A rerun converts nothing: done files are skipped, failed ones kept (not retried); the
+    # vanished file is no longer an input.
     p2, secs2 = run(cmd, env=env)
-    if p2.returncode != 5 or "9 failed" not in p2.stdout or "already done" not in p2.stdout:
+    if p2.returncode != 5 or "14 of 14 files already done (8 failed" not in p2.stdout:
         fail(f"rerun: exit {p2.returncode}, {p2.stdout[-300:]}")
     if any(not r.get("resumed") for r in json.load(open(summary_path))["files"]):
         fail("rerun converted a file again")

@@ -333,8 +333,8 @@ def check_sphere_deviation(cad2sg, path, out, radius_m, deflection):
 
 
 def check_batch(cad2sg, corpus, out_dir):
-    """Several files in one call: each converted into the -o directory, a bad one reported
-    (exit 2 at the end) without stopping the others, the JSON report listing every file;
+    """Several files in one call (the isolated batch, cli/batch.h): each converted into the -o
+    directory, a bad one reported (exit 5, some files failed) without stopping the others, the JSON report listing every file;
     -o naming a file, or two inputs with one output name, are usage errors (exit 64)."""
     import shutil
     shutil.rmtree(out_dir, ignore_errors=True)
@@ -346,11 +346,11 @@ def check_batch(cad2sg, corpus, out_dir):
     dest = os.path.join(out_dir, "glb")
     report = os.path.join(out_dir, "batch.json")
     p, secs = run([cad2sg, good[0], bad, good[1], "-o", dest, "--json", report])
-    if p.returncode != 2:
-        fail(f"expected exit 2 (one bad file), got {p.returncode}: {p.stderr.strip()[-300:]}")
+    if p.returncode != 5:
+        fail(f"expected exit 5 (one bad file), got {p.returncode}: {p.stderr.strip()[-300:]}")
     if "cut.stp" not in p.stderr:
         fail(f"the bad file is not named on stderr: {p.stderr.strip()[-300:]}")
-    written = sorted(os.listdir(dest))
+    written = sorted(f for f in os.listdir(dest) if f != ".cad2sg-batch")  # the resume journal
     if written != ["as1-oc-214-mat.glb", "bearing.glb"]:
         fail(f"expected the two good files' glb and nothing else, got {written}")
     r = json.load(open(report))
@@ -366,19 +366,19 @@ def check_batch(cad2sg, corpus, out_dir):
     dest1 = os.path.join(out_dir, "glb1")
     report1 = os.path.join(out_dir, "batch1.json")
     p1, secs1 = run([cad2sg, good[0], bad, good[1], "-o", dest1, "--json", report1, "--jobs", "1"])
-    if p1.returncode != 2:
-        fail(f"--jobs 1: expected exit 2, got {p1.returncode}")
+    if p1.returncode != 5:
+        fail(f"--jobs 1: expected exit 5, got {p1.returncode}")
     for name in written:
         if open(os.path.join(dest, name), "rb").read() != open(os.path.join(dest1, name), "rb").read():
             fail(f"{name}: --jobs 2 and --jobs 1 wrote different bytes")
     r1 = json.load(open(report1))
     if [f["input"] for f in r1["files"]] != [f["input"] for f in r["files"]]:
         fail("--jobs 1 and --jobs 2 list the files in different orders")
-    strip = lambda text: [l for l in text.splitlines() if "->" not in l and " s" not in l]
-    if strip(p1.stdout) != strip(p.stdout):
-        fail(f"--jobs 1 and --jobs 2 print different summaries:\n{p1.stdout}\n---\n{p.stdout}")
-    order = [l for l in p.stdout.splitlines() if l.startswith("[")]
-    if [l.split("] ")[1] for l in order] != [good[0], bad, good[1]]:
+    if [f.get("status") for f in r1["files"]] != [f.get("status") for f in r["files"]]:
+        fail("--jobs 1 and --jobs 2 give the files different statuses")
+    # One line per file as it finishes: with one worker, in input order.
+    order = [l for l in p1.stdout.splitlines() if l.startswith("[")]
+    if [l.split("] ")[1].split(" ")[0] for l in order] != [good[0], bad, good[1]]:
         fail(f"files not reported in order: {order}")
     print(f"ok batch --jobs 1 = --jobs 2: same bytes, order and lines ({secs1:.1f} s one at a time)")
     for args, what in (([good[0], good[1], "-o", report], "-o naming a file"),
