@@ -7,7 +7,8 @@
 # assemblies (`cad2sg samples` at several seeds and scales). The configurations are
 # interleaved in every round; the table shows medians over the rounds and ratios of those
 # medians, plus the peak memory per file from the isolated batch's summary. Not a test.
-#   [ROUNDS=3] [SAMPLES=300] [DEFL=1.0] [CORPUS_MAX_KB=0] bench/batch_bench.sh [CAD2SG]
+#   [ROUNDS=3] [SAMPLES=300] [GEN_DISTINCT=SAMPLES] [SCALES="0.05 0.1 0.15"] [DEFL=1.0] [CORPUS_MAX_KB=0]
+#     bench/batch_bench.sh [CAD2SG]
 # CORPUS_MAX_KB > 0 keeps the corpus files up to that size (a shorter run).
 set -euo pipefail
 CAD2SG=$(realpath "${1:-build/cli/cad2sg}")
@@ -26,20 +27,29 @@ for f in "$CORPUS"/step/*.st*p; do
   if [ "$CORPUS_MAX_KB" -gt 0 ] && [ "$(stat -c %s "$f")" -gt $((CORPUS_MAX_KB * 1024)) ]; then continue; fi
   ln -s "$f" "$OUT/corpus/"
 done
-# The generated batch: SAMPLES small assemblies, cycling samples, seeds and scales.
+# The generated batch: SAMPLES small assemblies, cycling samples, seeds and scales;
+# GEN_DISTINCT < SAMPLES generates that many and copies them round to SAMPLES files (a shorter
+# run on a slow machine: the copies are converted like any other file).
+GEN_DISTINCT=${GEN_DISTINCT:-$SAMPLES}
 mkdir -p "$OUT/gen"
 names=(gearbox picker city boombox)
-scales=(0.05 0.1 0.15)
+read -r -a scales <<< "${SCALES:-0.05 0.1 0.15}"
 t0=$(now)
 i=0
-while [ "$i" -lt "$SAMPLES" ]; do
+while [ "$i" -lt "$GEN_DISTINCT" ]; do
   n=${names[$((i % ${#names[@]}))]}
   s=${scales[$(((i / ${#names[@]}) % ${#scales[@]}))]}
   "$CAD2SG" samples "$n" -o "$OUT/gen/$n-$i.step" --scale "$s" --seed "$i" --no-progress >/dev/null 2>&1 \
     || "$CAD2SG" samples "$n" -o "$OUT/gen/$n-$i.step" --seed "$i" --no-progress >/dev/null
   i=$((i + 1))
 done
-echo "generated $SAMPLES sample files ($(du -sh "$OUT/gen" | cut -f1)) in $(python3 -c "print(round($(now)-$t0,1))") s"
+distinct=("$OUT"/gen/*.step)
+while [ "$i" -lt "$SAMPLES" ]; do
+  f=${distinct[$((i % ${#distinct[@]}))]}
+  cp "$f" "${f%.step}-copy$i.step"
+  i=$((i + 1))
+done
+echo "generated $GEN_DISTINCT sample files, $SAMPLES in the batch ($(du -sh "$OUT/gen" | cut -f1)), in $(python3 -c "print(round($(now)-$t0,1))") s"
 
 stock() {  # stock OpenCASCADE, one occt-draw process per file, two at once
   local dir=$1 dest=$2
