@@ -26,7 +26,17 @@ bool register_command(std::string name, std::string description, CommandSetup se
 
 nlohmann::json stats_json(const SceneStats& st) { return nlohmann::json::parse(stats_json_text(st)); }
 
+namespace {
+ProgressFn& progress_sink() {
+    static ProgressFn sink;
+    return sink;
+}
+}  // namespace
+
+void set_progress_sink(ProgressFn sink) { progress_sink() = std::move(sink); }
+
 ProgressFn make_progress(bool enabled) {
+    if (progress_sink()) return progress_sink();
     if (!enabled || !::isatty(STDERR_FILENO)) return {};
     struct State {
         std::mutex mu;
