@@ -10,6 +10,7 @@
 #include "cad2sg/importers/importer.h"
 #include "cad2sg/render/bench.h"
 #include "cad2sg/render/cull.h"
+#include "cad2sg/render/frame_runner.h"
 #include "cad2sg/render/errors.h"
 #include "cad2sg/render/synthetic_scenes.h"
 #include "command.h"
@@ -66,7 +67,8 @@ struct BenchArgs {
     std::string size = "1024x768";
     std::string up = "auto";
     int egl_device = -1;
-    int warmup = 2;
+    std::string warmup = "auto";
+    bool sequential = false;
     bool no_render = false;
     bool no_face_culling = false;
     bool per_frame = false;
@@ -75,17 +77,30 @@ struct BenchArgs {
 };
 
 nlohmann::json summary_json(const render::Summary& s) {
-    return {{"mean", s.mean}, {"stddev", s.stddev}, {"min", s.min}, {"max", s.max}};
+    return {{"mean", s.mean},     {"stddev", s.stddev}, {"min", s.min}, {"max", s.max},
+            {"median", s.median}, {"p5", s.p5},         {"p95", s.p95}};
+}
+
+int parse_warmup(const std::string& w) {
+    if (w == "auto") return -1;
+    int n = 0;
+    auto [p, ec] = std::from_chars(w.data(), w.data() + w.size(), n);
+    if (ec != std::errc() || p != w.data() + w.size() || n < 0 || n > render::BenchOptions::kMaxFrames)
+        throw UsageError(fmt::format("--warmup {}: expected auto or a count in [0, {}]", w,
+                                     render::BenchOptions::kMaxFrames));
+    return n;
 }
 
 int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
     render::BenchOptions bo;
     parse_size(a.size, bo.width, bo.height);
-    if (a.frames < 1) throw UsageError("--frames must be at least 1");
+    if (a.frames < 1 || a.frames > render::BenchOptions::kMaxFrames)
+        throw UsageError(fmt::format("--frames {}: must be in [1, {}]", a.frames, render::BenchOptions::kMaxFrames));
     if (!a.compare_to.empty() && a.compare_to != "none")
         throw UsageError(fmt::format("--compare-to {}: only 'none' (the no-culling reference) is supported", a.compare_to));
     bo.frames = a.frames;
-    bo.warmup_frames = std::max(0, a.warmup);
+    bo.warmup_frames = parse_warmup(a.warmup);
+    bo.interleave = !a.sequential;
     bo.egl_device = a.egl_device;
     bo.culls = a.culls.empty() ? std::vector<std::string>{"vfc"} : a.culls;
     bo.compare_to_none = a.compare_to == "none";
@@ -94,7 +109,14 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
     bo.gl_face_culling = !a.no_face_culling;
     if (bo.compare_to_none && !bo.render) throw UsageError("--compare-to needs rendering (drop --no-render)");
     // Validate the stage lists before the (possibly slow) import.
-    for (const auto& c : bo.culls) (void)render::make_pipeline(c);
+    for (const auto& c : bo.culls) render::validate_cull_spec(c, bo.render);
+    if (a.json_out != "-") {
+        const ProgressFn pf = make_progress(true);
+        if (pf)
+            bo.progress = [pf](int done, int total) {
+                pf("bench frames", double(done) / double(std::max(total, 1)));
+            };
+    }
 
     if (a.up != "auto") (void)parse_up(a.up);  // reject a bad value before the import
     Scene s = load_render_scene(a.file, a.opt, cmd);
@@ -118,6 +140,8 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
     j["file"] = a.file;
     j["path"] = a.path;
     j["frames"] = a.frames;
+    j["warmup_rounds"] = r.warmup_rounds;
+    j["interleaved"] = bo.interleave;
     j["size"] = {bo.width, bo.height};
     j["gl"] = r.gl_description;
     j["scene"] = stats_json(st);
@@ -126,17 +150,37 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
         nlohmann::json rj;
         rj["cull"] = run.cull;
         rj["stages"] = run.stages;
+        rj["avoidance"] = run.avoidance;
+        rj["traversal"] = run.traversal;
+        rj["test"] = run.test;
         rj["conservative"] = run.conservative;
         rj["frame_ms"] = summary_json(run.wall_ms);
         rj["cull_ms"] = summary_json(run.cull_ms);
-        rj["fps"] = summary_json(run.fps);
+        if (bo.render) {
+            rj["fps"] = summary_json(run.fps);
+            rj["mean_fps"] = run.wall_ms.mean > 0 ? 1000.0 / run.wall_ms.mean : 0.0;
+            rj["median_fps"] = run.wall_ms.median > 0 ? 1000.0 / run.wall_ms.median : 0.0;
+        }
+        if (!r.runs.empty() && run.wall_ms.median > 0)
+            rj["speedup_over_first"] = r.runs.front().wall_ms.median / run.wall_ms.median;
         rj["parts"] = summary_json(run.parts);
         rj["triangles"] = summary_json(run.triangles);
-        rj["mean_fps"] = run.wall_ms.mean > 0 ? 1000.0 / run.wall_ms.mean : 0.0;
+        rj["queries"] = summary_json(run.queries);
+        rj["queries_occluded"] = summary_json(run.queries_occluded);
+        rj["query_wait_ms"] = summary_json(run.query_wait_ms);
+        rj["batches"] = summary_json(run.batches);
+        rj["oracle_ms"] = summary_json(run.oracle_ms);
+        nlohmann::json sv = nlohmann::json::object();
+        for (size_t k = 0; k < run.avoidance.size() && k < run.saved.size(); ++k)
+            sv[run.avoidance[k]] = summary_json(run.saved[k]);
+        rj["queries_saved"] = sv;
         if (run.max_diff_pixels >= 0) {
             rj["diff_pixels"] = {{"max", run.max_diff_pixels}, {"mean", run.mean_diff_pixels},
                                  {"frames_with_diff", run.frames_with_diff}};
         }
+        if (run.mean_wasted >= 0)
+            rj["oracle"] = {{"mean_wasted", run.mean_wasted}, {"mean_missed", run.mean_missed},
+                            {"max_missed", run.max_missed}};
         nlohmann::json fr = nlohmann::json::array();
         for (const auto& f : run.frames) {
             nlohmann::json o;
@@ -151,7 +195,23 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
             o["parts"] = f.parts_drawn;
             o["triangles"] = f.triangles;
             o["draw_calls"] = f.draw_calls;
+            o["queries"] = f.queries;
+            o["queries_visible"] = f.queries_visible;
+            o["queries_occluded"] = f.queries_occluded;
+            o["free_visible"] = f.free_visible;
+            nlohmann::json saved = nlohmann::json::object();
+            for (size_t k = 0; k < run.avoidance.size() && k < f.saved.size(); ++k) saved[run.avoidance[k]] = f.saved[k];
+            o["queries_saved"] = saved;
+            o["batches"] = f.batches;
+            if (f.max_tests >= 0) o["max_tests"] = f.max_tests;
+            o["query_wait_ms"] = f.query_wait_ms;
+            if (f.oracle_ms > 0) o["oracle_ms"] = f.oracle_ms;
             if (f.diff_pixels >= 0) o["diff_pixels"] = f.diff_pixels;
+            if (f.tie_pixels >= 0) o["tie_pixels"] = f.tie_pixels;
+            if (f.parts_wasted >= 0) {
+                o["parts_wasted"] = f.parts_wasted;
+                o["parts_missed"] = f.parts_missed;
+            }
             fr.push_back(o);
         }
         rj["per_frame"] = fr;
@@ -174,17 +234,31 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
         }
         fmt::print("\n");
     }
-    fmt::print("{:<28} {:>9} {:>8} {:>8} {:>8} {:>7} {:>9} {:>9} {:>12} {:>10}\n", "cull", "frame_ms", "stddev",
-               "min", "max", "fps", "cull_ms", "parts", "triangles", "diff_px");
+    // Medians (p5-p95) of the frame time; ratios against the first configuration, same run.
+    fmt::print("{:<30} {:>9} {:>17} {:>7} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7} {:>12} {:>10}\n", "cull",
+               "frame_ms", "p5-p95", bo.render ? "fps" : "", "x1st", "cull_ms", "parts", "queries", "occluded",
+               "saved", "wait_ms", "wasted/miss", "diff_px");
     for (const auto& run : r.runs) {
         std::string diff = "-";
         if (run.max_diff_pixels >= 0) diff = fmt::format("{}/{:.0f}", run.max_diff_pixels, run.mean_diff_pixels);
-        fmt::print("{:<28} {:>9.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>7.1f} {:>9.4f} {:>9.1f} {:>12.0f} {:>10}\n", run.cull,
-                   run.wall_ms.mean, run.wall_ms.stddev, run.wall_ms.min, run.wall_ms.max,
-                   run.wall_ms.mean > 0 ? 1000.0 / run.wall_ms.mean : 0.0, run.cull_ms.mean, run.parts.mean,
-                   run.triangles.mean, diff);
+        std::string oracle = "-";
+        if (run.mean_wasted >= 0) oracle = fmt::format("{:.0f}/{:.1f}", run.mean_wasted, run.mean_missed);
+        double saved = 0;
+        for (const auto& sv : run.saved) saved += sv.mean;
+        const double first = r.runs.front().wall_ms.median;
+        fmt::print("{:<30} {:>9.3f} {:>17} {:>7} {:>6.2f} {:>8.4f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>7.3f} {:>12} {:>10}\n",
+                   run.cull, run.wall_ms.median, fmt::format("{:.2f}-{:.2f}", run.wall_ms.p5, run.wall_ms.p95),
+                   bo.render ? fmt::format("{:.1f}", run.wall_ms.median > 0 ? 1000.0 / run.wall_ms.median : 0.0) : "",
+                   run.wall_ms.median > 0 ? first / run.wall_ms.median : 0.0, run.cull_ms.median, run.parts.mean,
+                   run.queries.mean, run.queries_occluded.mean, saved, run.query_wait_ms.mean, oracle, diff);
     }
-    if (bo.compare_to_none) fmt::print("diff_px = max/mean differing pixels against --cull none per frame\n");
+    fmt::print("frame_ms = median over the frames (p5-p95), x1st = the first configuration's median / this one's; "
+               "configurations {} frame by frame after {} warm-up rounds\n",
+               bo.interleave ? "interleaved" : "run one after the other (--sequential)", r.warmup_rounds);
+    if (bo.compare_to_none)
+        fmt::print("diff_px = max/mean pixels differing from --cull none (drawn in its own framebuffer), not counting "
+                   "exact depth ties\n");
+    if (bo.compare_to_none) fmt::print("wasted/miss = parts drawn that the oracle calls invisible / visible parts not drawn (means)\n");
     for (const auto& run : r.runs) {
         if (run.conservative && run.max_diff_pixels > 0) {
             spdlog::error("conservative culling '{}' changed the image ({} pixels at most)", run.cull,
@@ -203,10 +277,10 @@ const bool registered = register_command(
             ->required();
         cmd.add_option("--path", a->path, "Camera path: orbit, zoom, walk or a keyframe .json file")
             ->capture_default_str();
-        cmd.add_option("--frames", a->frames, "Frames along the path")->capture_default_str();
+        cmd.add_option("--frames", a->frames, "Frames along the path (1..100000)")->capture_default_str();
         cmd.add_option("--cull", a->culls,
-                       "Culling stages: none or a comma list of vfc, backface, contribution[:N]; repeat the "
-                       "option to compare configurations (default vfc)");
+                       "Culling configuration (default vfc); repeat the option to compare configurations, "
+                       "interleaved frame by frame. " + render::cull_spec_help());
         cmd.add_option("--json", a->json_out, "Write the statistics as JSON (\"-\" = stdout)");
         cmd.add_option("--images", a->images, "Write every frame as PNG under DIR/<cull>/");
         cmd.add_option("--compare-to", a->compare_to,
@@ -214,7 +288,11 @@ const bool registered = register_command(
         cmd.add_option("--size", a->size, "Framebuffer size WxH")->capture_default_str();
         cmd.add_option("--egl-device", a->egl_device, "EGL device index (EGL_EXT_platform_device) instead of Mesa surfaceless");
         cmd.add_option("--up", a->up, "Up axis for the generated paths: auto (the file's: z for STEP/IGES, y for OBJ/glTF), x, y, z (signed)")->capture_default_str();
-        cmd.add_option("--warmup", a->warmup, "Untimed frames before each run")->capture_default_str();
+        cmd.add_option("--warmup", a->warmup,
+                       "Untimed warm-up rounds: auto (until frame times settle: the last 5 rounds' median within "
+                       "5% of the 5 before, 10-60 rounds, at most 3 s) or a count")
+            ->capture_default_str();
+        cmd.add_flag("--sequential", a->sequential, "Run the configurations one after the other, not interleaved");
         cmd.add_flag("--no-render", a->no_render, "Cull only (no GL context): traversal timings");
         cmd.add_flag("--no-face-culling", a->no_face_culling, "Draw back faces of single-sided materials too");
         cmd.add_flag("--per-frame", a->per_frame, "Print one table row per frame");

@@ -5,6 +5,7 @@
 
 #include "cad2sg/importers/importer.h"
 #include "cad2sg/render/errors.h"
+#include "cad2sg/render/frame_runner.h"
 #include "cad2sg/render/viewer.h"
 #include "command.h"
 #include "render_options.h"
@@ -18,7 +19,7 @@ struct ViewArgs {
     std::string size = "1024x768";
     std::string cull = "vfc";
     std::string up = "auto";
-    int frames = 0;
+    int frames = 0;  // 0 = not given: until the window closes
     int contribution = 4;
     ImportOptions opt;
 };
@@ -26,7 +27,11 @@ struct ViewArgs {
 int run_view(ViewArgs& a, CLI::App& cmd) {
     render::ViewerOptions vo;
     parse_size(a.size, vo.width, vo.height);
-    vo.frames = std::max(0, a.frames);
+    if (cmd.count("--frames") && (a.frames < 1 || a.frames > 100000))
+        throw UsageError(fmt::format("--frames {}: must be in [1, 100000] (leave it out to run until the window closes)",
+                                     a.frames));
+    vo.frames = a.frames;
+    render::validate_cull_spec(a.cull, true);
     vo.cull = a.cull;
     if (a.up != "auto") (void)parse_up(a.up);  // reject a bad value before the import
     vo.contribution_pixels = std::max(1, a.contribution);
@@ -45,12 +50,12 @@ int run_view(ViewArgs& a, CLI::App& cmd) {
 }
 
 const bool registered = register_command(
-    "view", "Open a scene in a window: orbit/pan/zoom, keys V/B/C/F toggle the culling stages",
+    "view", "Open a scene in a window: orbit/pan/zoom, keys V/B/C/O/F toggle the culling stages",
     [](CLI::App& cmd) -> std::function<int()> {
         auto a = std::make_shared<ViewArgs>();
         cmd.add_option("FILE", a->file, "Scene file or synthetic:parts[:N]|city[:N]|tree[:N]")->required();
         cmd.add_option("--size", a->size, "Window size WxH")->capture_default_str();
-        cmd.add_option("--cull", a->cull, "Initial stages: comma list of vfc, backface, contribution")
+        cmd.add_option("--cull", a->cull, "Initial configuration; keys V/B/C/O/F toggle. " + render::cull_spec_help())
             ->capture_default_str();
         cmd.add_option("--contribution-pixels", a->contribution, "Contribution culling threshold")
             ->capture_default_str();

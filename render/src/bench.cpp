@@ -3,13 +3,15 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 #include <system_error>
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/render/context.h"
-#include "cad2sg/render/cull.h"
+#include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/oracle.h"
 #include "cad2sg/render/renderer.h"
 
 namespace cad2sg::render {
@@ -21,9 +23,24 @@ double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(
 std::string dir_name(const std::string& cull) {
     std::string s = cull;
     for (char& c : s)
-        if (c == ',' || c == ':') c = '_';
+        if (c == ',' || c == ':' || c == '+') c = '_';
     return s;
 }
+
+double median_of_last(const std::vector<double>& v, size_t from, size_t count) {
+    std::vector<double> w(v.begin() + std::ptrdiff_t(from), v.begin() + std::ptrdiff_t(from + count));
+    std::sort(w.begin(), w.end());
+    return w[w.size() / 2];
+}
+
+/// One configuration with its own runner and framebuffer.
+struct Config {
+    std::unique_ptr<FrameRunner> runner;
+    std::unique_ptr<Framebuffer> fb;
+    BenchRun run;
+    std::filesystem::path img_dir;
+    std::vector<double> warm_ms;
+};
 
 }  // namespace
 
@@ -31,105 +48,206 @@ BenchResult run_bench(const Scene& s, const CameraPath& path, const BenchOptions
     BenchResult res;
     res.width = opt.width;
     res.height = opt.height;
-    if (opt.frames < 1) throw UsageError("--frames must be at least 1");
-    std::vector<CullPipeline> pipelines;
-    for (const auto& spec : opt.culls) {
-        pipelines.push_back(make_pipeline(spec, opt.gl_face_culling));
-        pipelines.back().prepare(s);
-    }
+    if (opt.frames < 1 || opt.frames > BenchOptions::kMaxFrames)
+        throw UsageError(fmt::format("--frames must be in [1, {}] (got {})", BenchOptions::kMaxFrames, opt.frames));
+    if (opt.warmup_frames < -1 || opt.warmup_frames > BenchOptions::kMaxFrames)
+        throw UsageError(fmt::format("--warmup must be auto or in [0, {}]", BenchOptions::kMaxFrames));
+    for (const auto& spec : opt.culls) validate_cull_spec(spec, opt.render);
+
     std::unique_ptr<GlContext> ctx;
-    std::unique_ptr<Framebuffer> fb;
     std::unique_ptr<SceneRenderer> renderer;
+    std::unique_ptr<Framebuffer> ref_fb;
+    std::unique_ptr<VisibilityOracle> oracle;
     if (opt.render) {
         ctx = create_headless_context({opt.egl_device});
         res.gl_description = ctx->description();
-        fb = std::make_unique<Framebuffer>(opt.width, opt.height);
-        fb->bind();
         RenderSettings rs;
         rs.gl_face_culling = opt.gl_face_culling;
         renderer = std::make_unique<SceneRenderer>(s, rs);
+        if (opt.compare_to_none) {
+            ref_fb = std::make_unique<Framebuffer>(opt.width, opt.height);
+            oracle = std::make_unique<VisibilityOracle>(*renderer, opt.width, opt.height);
+        }
+    }
+    std::vector<Config> cfgs;
+    for (const auto& spec : opt.culls) {
+        Config c;
+        c.runner = std::make_unique<FrameRunner>(s, renderer.get(), spec, opt.gl_face_culling);
+        if (renderer) c.fb = std::make_unique<Framebuffer>(opt.width, opt.height);
+        c.run.cull = c.runner->name();
+        c.run.stages = c.runner->stage_names();
+        c.run.avoidance = c.runner->avoidance_names();
+        c.run.traversal = c.runner->traversal_name();
+        c.run.test = c.runner->test_name();
+        c.run.conservative = c.runner->conservative();
+        if (!opt.images_dir.empty() && opt.render) {
+            c.img_dir = opt.images_dir / dir_name(c.run.cull);
+            std::error_code ec;
+            std::filesystem::create_directories(c.img_dir, ec);
+            if (ec)
+                throw OutputError(
+                    fmt::format("{}: cannot create image directory: {}", c.img_dir.string(), ec.message()));
+        }
+        c.run.frames.reserve(size_t(opt.frames));
+        cfgs.push_back(std::move(c));
     }
     const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];
-    CullPipeline reference;  // no stages
-    std::vector<uint32_t> visible, ref_visible;
-    visible.reserve(s.node_count());
-    for (auto& pipeline : pipelines) {
-        BenchRun run;
-        run.cull = pipeline.name();
-        run.stages = pipeline.stage_names();
-        run.conservative = pipeline.conservative();
-        std::filesystem::path img_dir;
-        if (!opt.images_dir.empty() && opt.render) {
-            img_dir = opt.images_dir / dir_name(run.cull);
-            std::error_code ec;
-            std::filesystem::create_directories(img_dir, ec);
-            if (ec) throw OutputError(fmt::format("{}: cannot create image directory: {}", img_dir.string(), ec.message()));
-        }
-        for (int f = -opt.warmup_frames; f < opt.frames; ++f) {
-            const int fi = std::max(f, 0);
-            const Camera cam = with_clip_planes(path.frame(fi, opt.frames), bounds);
-            const FrameContext fc = FrameContext::make(s, cam, opt.width, opt.height);
-            FrameStats st;
-            st.frame = fi;
-            CullCounters cc;
-            visible.clear();
-            const auto t0 = Clock::now();
-            pipeline.cull(fc, visible, cc);
-            const auto t1 = Clock::now();
-            DrawCounts dc;
-            if (renderer) {
-                fb->bind();
-                dc = renderer->draw_frame(fc, visible);
-            } else {
-                dc.parts = visible.size();
+    std::unique_ptr<FrameRunner> reference;
+    if (ref_fb) reference = std::make_unique<FrameRunner>(s, renderer.get(), "none", opt.gl_face_culling);
+
+    // Renders frame `fi` with configuration `c`; returns its stats (wall time to glFinish,
+    // less the oracle's id pass, which is timed apart).
+    auto render_one = [&](Config& c, const FrameContext& fc) {
+        if (c.fb) c.fb->bind();
+        const auto t0 = Clock::now();
+        FrameStats st = c.runner->run(fc);
+        if (renderer) gl_finish();
+        st.wall_ms = std::max(1e-6, ms(Clock::now() - t0) - st.oracle_ms);
+        return st;
+    };
+    auto frame_context = [&](int fi) {
+        const Camera cam = with_clip_planes(path.frame(fi, opt.frames), bounds);
+        FrameContext fc = FrameContext::make(s, cam, opt.width, opt.height);
+        fc.frame = fi;
+        return fc;
+    };
+
+    // --- Warm-up (untimed): rounds over the first path frames.
+    const auto warm_start = Clock::now();
+    int rounds = 0;
+    for (;;) {
+        if (opt.warmup_frames >= 0 && rounds >= opt.warmup_frames) break;
+        if (opt.warmup_frames < 0 && rounds >= 10) {
+            bool settled = true;
+            for (Config& c : cfgs) {
+                const size_t n = c.warm_ms.size();
+                const double a = median_of_last(c.warm_ms, n - 5, 5), b = median_of_last(c.warm_ms, n - 10, 5);
+                if (std::abs(a - b) > 0.05 * std::max(a, b)) settled = false;
             }
-            const auto t2 = Clock::now();
-            if (renderer) gl_finish();
-            const auto t3 = Clock::now();
-            st.cull_ms = ms(t1 - t0);
-            st.draw_ms = ms(t2 - t1);
-            st.wall_ms = ms(t3 - t0);
-            st.nodes_visited = cc.nodes_visited;
-            st.culled = cc.culled;
-            st.parts_drawn = dc.parts;
-            st.triangles = dc.triangles;
-            st.draw_calls = dc.draw_calls;
-            if (f < 0) continue;  // warm-up
-            if (renderer && (opt.compare_to_none || !img_dir.empty())) {
-                const Image img = fb->read();
-                if (!img_dir.empty()) write_png(img, img_dir / fmt::format("frame_{:04d}.png", fi));
-                if (opt.compare_to_none) {
-                    ref_visible.clear();
-                    CullCounters rc;
-                    reference.cull(fc, ref_visible, rc);
-                    renderer->draw_frame(fc, ref_visible);
-                    const Image ref = fb->read();
-                    st.diff_pixels = count_differing_pixels(img, ref);
+            if (settled || rounds >= 60 || ms(Clock::now() - warm_start) > 3000.0) break;
+        }
+        const FrameContext fc = frame_context(rounds % opt.frames);
+        for (Config& c : cfgs) c.warm_ms.push_back(render_one(c, fc).wall_ms);
+        ++rounds;
+    }
+    res.warmup_rounds = rounds;
+
+    // --- Timed frames.
+    std::vector<uint32_t> all_parts, oracle_set;
+    std::vector<uint8_t> in_oracle(s.node_count(), 0), drawn_flag(s.node_count(), 0);
+    if (oracle)
+        for (uint32_t i = 0; i < s.node_count(); ++i)
+            if (s.kind[i] == NodeKind::Geometry && s.mesh[i] >= 0) all_parts.push_back(i);
+    Image ref_last;  // the reference with ties to the last drawn: tie pixels are not compared
+    auto measure = [&](Config& c, const FrameContext& fc, const Image* ref) {
+        FrameStats st = render_one(c, fc);
+        if (renderer && (ref || !c.img_dir.empty())) {
+            const Image img = c.fb->read();
+            if (!c.img_dir.empty()) write_png(img, c.img_dir / fmt::format("frame_{:04d}.png", fc.frame));
+            if (ref) {
+                int64_t ties = 0;
+                st.diff_pixels = count_differing_pixels_except_ties(img, *ref, ref_last, &ties);
+                st.tie_pixels = ties;
+                int64_t wasted = 0, missed = 0;
+                for (uint32_t p : c.runner->drawn()) {
+                    drawn_flag[p] = 1;
+                    if (!in_oracle[p]) ++wasted;
                 }
+                for (uint32_t p : oracle_set)
+                    if (!drawn_flag[p]) ++missed;
+                for (uint32_t p : c.runner->drawn()) drawn_flag[p] = 0;
+                st.parts_wasted = wasted;
+                st.parts_missed = missed;
             }
-            run.frames.push_back(st);
         }
-        std::vector<double> wall, cull, fps, parts, tris;
-        int64_t diff_sum = 0;
+        c.run.frames.push_back(std::move(st));
+    };
+    const int total = opt.interleave ? opt.frames : opt.frames * int(cfgs.size());
+    int done = 0;
+    auto reference_of = [&](const FrameContext& fc, Image& ref) {
+        if (!ref_fb) return false;
+        ref_fb->bind();
+        renderer->set_ties_to_last(true);
+        (void)reference->run(fc);
+        ref_last = ref_fb->read();
+        renderer->set_ties_to_last(false);
+        (void)reference->run(fc);
+        ref = ref_fb->read();
+        for (uint32_t p : oracle_set) in_oracle[p] = 0;
+        oracle_set.clear();
+        oracle->compute(fc, all_parts, oracle_set);
+        for (uint32_t p : oracle_set) in_oracle[p] = 1;
+        return true;
+    };
+    if (opt.interleave) {
+        for (int fi = 0; fi < opt.frames; ++fi) {
+            const FrameContext fc = frame_context(fi);
+            Image ref;
+            const bool have_ref = reference_of(fc, ref);
+            // Rotate the starting configuration so none always runs first after the reference.
+            for (size_t k = 0; k < cfgs.size(); ++k)
+                measure(cfgs[(k + size_t(fi)) % cfgs.size()], fc, have_ref ? &ref : nullptr);
+            if (opt.progress) opt.progress(++done, total);
+        }
+    } else {
+        for (Config& c : cfgs)
+            for (int fi = 0; fi < opt.frames; ++fi) {
+                const FrameContext fc = frame_context(fi);
+                Image ref;
+                const bool have_ref = reference_of(fc, ref);
+                measure(c, fc, have_ref ? &ref : nullptr);
+                if (opt.progress) opt.progress(++done, total);
+            }
+    }
+
+    for (Config& c : cfgs) {
+        BenchRun& run = c.run;
+        std::vector<double> wall, cull, fps, parts, tris, q, qo, wait, batches, orc;
+        std::vector<std::vector<double>> saved(run.avoidance.size());
+        int64_t diff_sum = 0, wasted_sum = 0, missed_sum = 0;
+        bool have_oracle = false;
         for (const auto& st : run.frames) {
             wall.push_back(st.wall_ms);
             cull.push_back(st.cull_ms);
             fps.push_back(st.wall_ms > 0 ? 1000.0 / st.wall_ms : 0.0);
             parts.push_back(double(st.parts_drawn));
             tris.push_back(double(st.triangles));
+            q.push_back(double(st.queries));
+            qo.push_back(double(st.queries_occluded));
+            wait.push_back(st.query_wait_ms);
+            batches.push_back(double(st.batches));
+            orc.push_back(st.oracle_ms);
+            for (size_t k = 0; k < saved.size() && k < st.saved.size(); ++k) saved[k].push_back(double(st.saved[k]));
             if (st.diff_pixels >= 0) {
                 diff_sum += st.diff_pixels;
                 run.max_diff_pixels = std::max(run.max_diff_pixels, st.diff_pixels);
                 if (st.diff_pixels > 0) ++run.frames_with_diff;
             }
+            if (st.parts_wasted >= 0) {
+                have_oracle = true;
+                wasted_sum += st.parts_wasted;
+                missed_sum += st.parts_missed;
+                run.max_missed = std::max(run.max_missed, st.parts_missed);
+            }
         }
-        if (run.max_diff_pixels >= 0) run.mean_diff_pixels = double(diff_sum) / double(run.frames.size());
+        const double nf = double(run.frames.size());
+        if (run.max_diff_pixels >= 0) run.mean_diff_pixels = double(diff_sum) / nf;
+        if (have_oracle) {
+            run.mean_wasted = double(wasted_sum) / nf;
+            run.mean_missed = double(missed_sum) / nf;
+        }
         run.wall_ms = summarize(wall);
         run.cull_ms = summarize(cull);
         run.fps = summarize(fps);
         run.parts = summarize(parts);
         run.triangles = summarize(tris);
-        spdlog::debug("bench {}: {:.2f} ms mean", run.cull, run.wall_ms.mean);
+        run.queries = summarize(q);
+        run.queries_occluded = summarize(qo);
+        run.query_wait_ms = summarize(wait);
+        run.batches = summarize(batches);
+        run.oracle_ms = summarize(orc);
+        for (const auto& v : saved) run.saved.push_back(summarize(v));
+        spdlog::debug("bench {}: {:.2f} ms median", run.cull, run.wall_ms.median);
         res.runs.push_back(std::move(run));
     }
     return res;

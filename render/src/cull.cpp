@@ -54,6 +54,27 @@ void CullPipeline::prepare(const Scene& s) {
     for (auto& st : stages_) st->prepare(s);
 }
 
+void CullPipeline::begin_frame(const FrameContext& f, uint32_t* root_states, CullCounters& counters) {
+    counters.culled.assign(stages_.size(), 0);
+    counters.nodes_visited = 0;
+    for (size_t k = 0; k < stages_.size(); ++k) {
+        stages_[k]->begin_frame(f);
+        root_states[k] = stages_[k]->root_state();
+    }
+}
+
+bool CullPipeline::visit(const FrameContext& f, uint32_t i, const uint32_t* inherited, uint32_t* handed_down,
+                         CullCounters& counters) {
+    ++counters.nodes_visited;
+    for (size_t k = 0; k < stages_.size(); ++k) {
+        if (!stages_[k]->visit(f, i, inherited[k], handed_down[k])) {
+            ++counters.culled[k];
+            return false;
+        }
+    }
+    return true;
+}
+
 void CullPipeline::cull(const FrameContext& f, std::vector<uint32_t>& visible, CullCounters& counters) {
     const Scene& s = *f.scene;
     const size_t ns = stages_.size();

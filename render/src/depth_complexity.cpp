@@ -12,6 +12,7 @@
 #include "cad2sg/render/camera_path.h"
 #include "cad2sg/render/context.h"
 #include "cad2sg/render/errors.h"
+#include "cad2sg/render/frame_runner.h"
 #include "cad2sg/render/renderer.h"
 
 namespace cad2sg::render {
@@ -110,19 +111,16 @@ DepthComplexityResult measure_depth_complexity(const Scene& s, SceneRenderer& r,
                                                int width, int height, bool frustum_cull) {
     DepthComplexityCounter counter(r, width, height);
     const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];
-    CullPipeline pipeline = make_pipeline(frustum_cull ? "vfc" : "none");
-    pipeline.prepare(s);
-    std::vector<uint32_t> parts;
+    // The frame runner culls only (no renderer): its drawn() list is the frame's parts.
+    FrameRunner runner(s, nullptr, frustum_cull ? "vfc" : "none");
     std::vector<DepthComplexityView> views;
     views.reserve(cameras.size());
     for (const Camera& cam0 : cameras) {
         const Camera cam = with_clip_planes(cam0, bounds);
         const FrameContext fc = FrameContext::make(s, cam, width, height);
-        parts.clear();
-        CullCounters cc;
-        pipeline.cull(fc, parts, cc);
+        (void)runner.run(fc);
         uint64_t tris = 0;
-        const CountImage img = counter.count(fc, parts, &tris);
+        const CountImage img = counter.count(fc, runner.drawn(), &tris);
         DepthComplexityView v = summarize_counts(img);
         v.camera = cam;
         v.triangles = tris;

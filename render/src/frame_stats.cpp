@@ -17,6 +17,17 @@ Summary summarize(const std::vector<double>& v) {
     s.stddev = std::sqrt(sq / double(v.size()));
     s.min = *std::min_element(v.begin(), v.end());
     s.max = *std::max_element(v.begin(), v.end());
+    std::vector<double> sorted = v;
+    std::sort(sorted.begin(), sorted.end());
+    // Nearest rank: the smallest value with at least q of the samples at or below it.
+    auto rank = [&](double q) {
+        const size_t r = size_t(std::ceil(q * double(sorted.size())));
+        return sorted[std::clamp<size_t>(r, 1, sorted.size()) - 1];
+    };
+    s.median = sorted.size() % 2 ? sorted[sorted.size() / 2]
+                                 : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+    s.p5 = rank(0.05);
+    s.p95 = rank(0.95);
     return s;
 }
 

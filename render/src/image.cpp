@@ -47,6 +47,22 @@ int64_t count_differing_pixels(const Image& a, const Image& b, int tolerance) {
     return n;
 }
 
+int64_t count_differing_pixels_except_ties(const Image& img, const Image& ref, const Image& ref_ties_last,
+                                           int64_t* ties) {
+    if (img.width != ref.width || img.height != ref.height || ref.width != ref_ties_last.width ||
+        ref.height != ref_ties_last.height)
+        return int64_t(std::max(img.width, ref.width)) * std::max(img.height, ref.height);
+    int64_t n = 0, t = 0;
+    const size_t px = size_t(img.width) * img.height;
+    for (size_t i = 0; i < px; ++i) {
+        const bool tie = !std::equal(&ref.rgba[i * 4], &ref.rgba[i * 4 + 4], &ref_ties_last.rgba[i * 4]);
+        t += tie;
+        if (!tie && !std::equal(&img.rgba[i * 4], &img.rgba[i * 4 + 4], &ref.rgba[i * 4])) ++n;
+    }
+    if (ties) *ties = t;
+    return n;
+}
+
 Image difference_image(const Image& a, const Image& b, int tolerance) {
     Image d{a.width, a.height, std::vector<uint8_t>(a.rgba.size())};
     if (a.width != b.width || a.height != b.height) return d;

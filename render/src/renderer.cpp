@@ -57,6 +57,27 @@ out vec4 o_color;
 void main() { o_color = vec4(1.0); }
 )";
 
+// Query boxes: unit-cube corners (0/1) mapped to the camera-relative box [u_lo, u_hi]; mix()
+// returns u_lo and u_hi exactly for 0 and 1. No color output (color writes are off).
+constexpr const char* kBoxVertexShader = R"(#version 450 core
+layout(location = 0) in vec3 a_corner;
+layout(location = 0) uniform mat4 u_view_rotation;
+layout(location = 1) uniform mat4 u_projection;
+layout(location = 2) uniform vec3 u_lo;
+layout(location = 3) uniform vec3 u_hi;
+void main() { gl_Position = u_projection * (u_view_rotation * vec4(mix(u_lo, u_hi, a_corner), 1.0)); }
+)";
+constexpr const char* kBoxFragmentShader = R"(#version 450 core
+void main() {}
+)";
+
+// Oracle id pass: every fragment writes its part's node id + 1 (0 = background).
+constexpr const char* kIdFragmentShader = R"(#version 450 core
+layout(location = 4) uniform uint u_id;
+out uint o_id;
+void main() { o_id = u_id; }
+)";
+
 GLuint compile(GLenum type, const char* src) {
     GLuint s = glCreateShader(type);
     glShaderSource(s, 1, &src, nullptr);
@@ -88,18 +109,84 @@ struct Draw {
 struct SceneRenderer::Impl {
     const Scene& scene;
     GLuint program = 0, count_program = 0, vao = 0, vbo = 0, ibo = 0;
+    GLuint box_program = 0, box_vao = 0, box_vbo = 0, box_ibo = 0, id_program = 0;
     std::vector<MeshRange> ranges;
     std::vector<uint8_t> mirrored;  // per node: negative determinant
+    std::vector<uint8_t> transparent_part;  // per node: has a transparent primitive
     std::vector<Draw> draws;
+    std::vector<Draw> deferred;  // transparent draws of this frame, drawn by end_frame
+    std::vector<uint32_t> counted_stamp;  // per node: frame stamp when counted in DrawCounts::parts
+    uint32_t frame_stamp = 0;
+    // A GL query object keeps the target of its first glBeginQuery: one pool per target.
+    // Ticket = pool << 30 | index.
+    static constexpr int kPools = 3;  // SamplesPassed, AnySamples (conservative), exact any-samples
+    std::vector<GLuint> query_pool[kPools];
+    size_t pool_used[kPools] = {0, 0, 0};
+    size_t queries_used = 0;
     Material default_material;
 
     explicit Impl(const Scene& s) : scene(s) {}
     ~Impl() {
         if (program) glDeleteProgram(program);
         if (count_program) glDeleteProgram(count_program);
+        if (box_program) glDeleteProgram(box_program);
+        if (id_program) glDeleteProgram(id_program);
         if (vao) glDeleteVertexArrays(1, &vao);
         if (vbo) glDeleteBuffers(1, &vbo);
         if (ibo) glDeleteBuffers(1, &ibo);
+        if (box_vao) glDeleteVertexArrays(1, &box_vao);
+        if (box_vbo) glDeleteBuffers(1, &box_vbo);
+        if (box_ibo) glDeleteBuffers(1, &box_ibo);
+        for (auto& p : query_pool)
+            if (!p.empty()) glDeleteQueries(GLsizei(p.size()), p.data());
+    }
+
+    void build_box() {
+        box_program = link(kBoxVertexShader, kBoxFragmentShader);
+        const float corners[24] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1};
+        const uint32_t tris[36] = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
+                                   3, 7, 6, 3, 6, 2, 0, 4, 7, 0, 7, 3, 1, 2, 6, 1, 6, 5};
+        glCreateVertexArrays(1, &box_vao);
+        glCreateBuffers(1, &box_vbo);
+        glCreateBuffers(1, &box_ibo);
+        glNamedBufferStorage(box_vbo, sizeof corners, corners, 0);
+        glNamedBufferStorage(box_ibo, sizeof tris, tris, 0);
+        glVertexArrayVertexBuffer(box_vao, 0, box_vbo, 0, 3 * sizeof(float));
+        glVertexArrayElementBuffer(box_vao, box_ibo);
+        glEnableVertexArrayAttrib(box_vao, 0);
+        glVertexArrayAttribFormat(box_vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
+        glVertexArrayAttribBinding(box_vao, 0, 0);
+    }
+
+    /// Sets the state of query-box drawing: no color/depth/stencil writes, depth test LEQUAL,
+    /// no face culling, polygon offset toward the eye (see inflate_query_box).
+    void begin_boxes(const FrameContext& f) {
+        glUseProgram(box_program);
+        glBindVertexArray(box_vao);
+        glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+        glDepthMask(GL_FALSE);
+        glStencilMask(0);
+        glEnable(GL_DEPTH_TEST);
+        glDepthFunc(GL_LEQUAL);
+        glDisable(GL_CULL_FACE);
+        glDisable(GL_BLEND);
+        glEnable(GL_POLYGON_OFFSET_FILL);
+        glPolygonOffset(-1.0f, -4.0f);
+        glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(view_rotation(f.camera))));
+        glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(glm::mat4(f.projection)));
+    }
+    void draw_box(const FrameContext& f, const Aabb& b) {
+        const glm::vec3 lo(b.min - f.camera.eye), hi(b.max - f.camera.eye);
+        glUniform3f(2, lo.x, lo.y, lo.z);
+        glUniform3f(3, hi.x, hi.y, hi.z);
+        glDrawElements(GL_TRIANGLES, 36, GL_UNSIGNED_INT, nullptr);
+    }
+    void end_boxes() {
+        glDisable(GL_POLYGON_OFFSET_FILL);
+        glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+        glDepthMask(GL_TRUE);
+        glStencilMask(0xff);
+        glDepthFunc(GL_LESS);
     }
 
     static GLuint link(const char* vsrc, const char* fsrc) {
@@ -185,9 +272,141 @@ struct SceneRenderer::Impl {
         if (glGetError() != GL_NO_ERROR) throw RenderError("uploading meshes failed (out of GPU memory?)");
 
         mirrored.assign(scene.node_count(), 0);
-        for (size_t i = 0; i < scene.node_count(); ++i)
+        transparent_part.assign(scene.node_count(), 0);
+        counted_stamp.assign(scene.node_count(), 0);
+        for (size_t i = 0; i < scene.node_count(); ++i) {
             mirrored[i] = glm::determinant(glm::dmat3(scene.world[i])) < 0.0;
+            if (scene.mesh[i] < 0) continue;
+            for (const Primitive& p : scene.meshes[scene.mesh[i]].primitives)
+                if (p.index_count > 0 && material_of(uint32_t(i), p).opacity < 0.999f) transparent_part[i] = 1;
+        }
     }
+
+    /// Appends the draws of `parts` to `opaque` and `transparent` (unsorted), counting parts.
+    void collect(const FrameContext& f, std::span<const uint32_t> parts, std::vector<Draw>& opaque,
+                 std::vector<Draw>& transparent, DrawCounts& counts, bool count_once = true) {
+        const Scene& s = scene;
+        // Sort keys: [transparent:1][distance bucket:7][material:20][mesh:36]; the key depends
+        // only on the node and the camera, so culling never reorders the other draws.
+        const glm::dvec3 eye = f.camera.eye;
+        const double scale = std::max(f.camera.near_clip, 1e-9);
+        for (uint32_t node : parts) {
+            const int32_t mi = s.mesh[node];
+            if (mi < 0) continue;
+            const Mesh& m = s.meshes[mi];
+            const Aabb& b = s.world_bounds[node];
+            const double dist = glm::length(glm::clamp(eye, b.min, b.max) - eye);
+            const int bucket = std::clamp(int(std::log2(std::max(dist / scale, 1.0))), 0, 126);
+            if (!count_once) {
+                ++counts.parts;
+            } else if (counted_stamp[node] != frame_stamp) {
+                counted_stamp[node] = frame_stamp;
+                ++counts.parts;
+            }
+            for (uint32_t p = 0; p < m.primitives.size(); ++p) {
+                const Primitive& pr = m.primitives[p];
+                if (pr.index_count == 0) continue;
+                const Material& mat = material_of(node, pr);
+                const bool is_transparent = mat.opacity < 0.999f;
+                // Transparent draws go back to front: invert the bucket.
+                const uint64_t bk = is_transparent ? uint64_t(126 - bucket) : uint64_t(bucket);
+                const uint64_t mat_key = uint64_t(material_id(node, pr) + 1) & 0xfffff;
+                const uint64_t key = (uint64_t(is_transparent) << 63) | (bk << 56) | (mat_key << 36) |
+                                     (uint64_t(mi) & 0xfffffffffull);
+                (is_transparent ? transparent : opaque).push_back({key, node, p});
+            }
+        }
+    }
+    static void sort_draws(std::vector<Draw>& d) {
+        std::sort(d.begin(), d.end(), [](const Draw& a, const Draw& b) {
+            return a.key != b.key ? a.key < b.key : (a.node != b.node ? a.node < b.node : a.prim < b.prim);
+        });
+    }
+    void draw_range(uint32_t node, const Primitive& pr, DrawCounts& counts) {
+        const MeshRange& r = ranges[scene.mesh[node]];
+        glDrawElementsBaseVertex(GL_TRIANGLES, GLsizei(pr.index_count), GL_UNSIGNED_INT,
+                                 reinterpret_cast<const void*>((r.first_index + pr.first_index) * sizeof(uint32_t)),
+                                 r.base_vertex);
+        ++counts.draw_calls;
+        counts.triangles += pr.index_count / 3;
+    }
+
+    /// Issues sorted draws with the shading program (or the id program: `ids`).
+    void issue(const FrameContext& f, const std::vector<Draw>& list, bool face_culling, DrawCounts& counts,
+               bool ids = false, bool probe = false) {
+        if (list.empty()) return;
+        const Scene& s = scene;
+        glUseProgram(ids ? id_program : program);
+        glBindVertexArray(vao);
+        glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(glm::mat4(f.projection)));
+        const glm::dmat4 rot = view_rotation(f.camera);
+        const glm::dvec3 eye = f.camera.eye;
+        uint32_t last_node = UINT32_MAX;
+        int cull_state = -1, front_state = -1, blend_state = -1;
+        const Material* last_mat = nullptr;
+        for (const Draw& d : list) {
+            const Mesh& m = s.meshes[s.mesh[d.node]];
+            const Primitive& pr = m.primitives[d.prim];
+            if (d.node != last_node) {
+                last_node = d.node;
+                // Camera-relative: translate by (world - eye) in double, then convert.
+                const glm::dmat4 mv = model_view(d.node, rot, eye);
+                glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(mv)));
+                if (ids) {
+                    glUniform1ui(4, d.node + 1);
+                } else {
+                    const glm::mat3 nm = glm::mat3(glm::transpose(glm::inverse(glm::dmat3(mv))));
+                    glUniformMatrix3fv(2, 1, GL_FALSE, glm::value_ptr(nm));
+                }
+                const int front = mirrored[d.node] ? 1 : 0;
+                if (front != front_state) {
+                    glFrontFace(front ? GL_CW : GL_CCW);
+                    front_state = front;
+                }
+            }
+            const Material& mat = material_of(d.node, pr);
+            if (&mat != last_mat) {
+                last_mat = &mat;
+                if (!ids) glUniform4f(3, mat.base_color.r, mat.base_color.g, mat.base_color.b, mat.opacity);
+                const int cull = face_culling && !mat.double_sided ? 1 : 0;
+                if (cull != cull_state) {
+                    cull ? glEnable(GL_CULL_FACE) : glDisable(GL_CULL_FACE);
+                    cull_state = cull;
+                }
+                    const int blend = !ids && mat.opacity < 0.999f ? 1 : 0;
+                if (blend != blend_state && !probe) {
+                    if (blend) {
+                        glEnable(GL_BLEND);
+                        glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+                        glDepthMask(GL_FALSE);
+                    } else {
+                        glDisable(GL_BLEND);
+                        glDepthMask(GL_TRUE);
+                    }
+                    blend_state = blend;
+                }
+            }
+            draw_range(d.node, pr, counts);
+        }
+        if (!probe) glDepthMask(GL_TRUE);
+        glDisable(GL_BLEND);
+        glFrontFace(GL_CCW);
+    }
+
+    /// A free query object of pool `k` and its ticket.
+    GLuint next_query(int k, QueryTicket& ticket) {
+        std::vector<GLuint>& pool = query_pool[k];
+        size_t& used = pool_used[k];
+        if (used == pool.size()) {
+            const size_t grow = std::max<size_t>(256, pool.size());
+            pool.resize(pool.size() + grow);
+            glGenQueries(GLsizei(grow), pool.data() + used);
+        }
+        ticket = QueryTicket((uint32_t(k) << 30) | uint32_t(used));
+        ++queries_used;
+        return pool[used++];
+    }
+    GLuint query_of(QueryTicket t) const { return query_pool[t >> 30].at(t & 0x3fffffffu); }
 
     const Material& material_of(uint32_t node, const Primitive& p) const {
         int32_t m = scene.material_override[node] >= 0 ? scene.material_override[node] : p.material;
@@ -209,106 +428,170 @@ SceneRenderer::SceneRenderer(const Scene& s, RenderSettings settings)
 SceneRenderer::~SceneRenderer() = default;
 
 DrawCounts SceneRenderer::draw_frame(const FrameContext& f, std::span<const uint32_t> parts) {
+    begin_frame(f);
+    DrawCounts c = draw_parts(f, parts);
+    const DrawCounts t = end_frame(f);
+    c.draw_calls += t.draw_calls;
+    c.triangles += t.triangles;
+    return c;
+}
+
+void SceneRenderer::begin_frame(const FrameContext& f) {
     Impl& im = *impl_;
-    const Scene& s = im.scene;
-    DrawCounts counts;
+    if (++im.frame_stamp == 0) {  // wrapped: forget every stamp
+        std::fill(im.counted_stamp.begin(), im.counted_stamp.end(), 0u);
+        im.frame_stamp = 1;
+    }
+    im.deferred.clear();
+    im.queries_used = 0;
+    for (size_t& u : im.pool_used) u = 0;
     glViewport(0, 0, f.width, f.height);
     glClearColor(settings_.background.r, settings_.background.g, settings_.background.b, 1.0f);
     glClearDepth(1.0);
+    glClearStencil(0);
     glDepthMask(GL_TRUE);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glStencilMask(0xff);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glDisable(GL_SCISSOR_TEST);
+    glDisable(GL_STENCIL_TEST);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
+    glDepthFunc(settings_.ties_to_last ? GL_LEQUAL : GL_LESS);
     glDisable(GL_BLEND);
     glCullFace(GL_BACK);
-    glUseProgram(im.program);
-    glBindVertexArray(im.vao);
+}
 
-    // Sort keys: [transparent:1][distance bucket:7][material:20][node:32 in the draw]; the key
-    // depends only on the node and the camera, so culling never reorders the other draws.
+DrawCounts SceneRenderer::draw_parts(const FrameContext& f, std::span<const uint32_t> parts) {
+    Impl& im = *impl_;
+    DrawCounts counts;
     im.draws.clear();
-    const glm::dvec3 eye = f.camera.eye;
-    const double scale = std::max(f.camera.near_clip, 1e-9);
-    for (uint32_t node : parts) {
-        const int32_t mi = s.mesh[node];
-        if (mi < 0) continue;
-        const Mesh& m = s.meshes[mi];
-        const Aabb& b = s.world_bounds[node];
-        const double dist = glm::length(glm::clamp(eye, b.min, b.max) - eye);
-        const int bucket = std::clamp(int(std::log2(std::max(dist / scale, 1.0))), 0, 126);
-        ++counts.parts;
-        for (uint32_t p = 0; p < m.primitives.size(); ++p) {
-            const Primitive& pr = m.primitives[p];
-            if (pr.index_count == 0) continue;
-            const Material& mat = im.material_of(node, pr);
-            const bool transparent = mat.opacity < 0.999f;
-            // Transparent draws go back to front: invert the bucket.
-            const uint64_t bk = transparent ? uint64_t(126 - bucket) : uint64_t(bucket);
-            const uint64_t mat_key = uint64_t(im.material_id(node, pr) + 1) & 0xfffff;
-            const uint64_t key = (uint64_t(transparent) << 63) | (bk << 56) | (mat_key << 36) |
-                                 (uint64_t(mi) & 0xfffffffffull);
-            im.draws.push_back({key, node, p});
-        }
-    }
-    std::sort(im.draws.begin(), im.draws.end(), [](const Draw& a, const Draw& b) {
-        return a.key != b.key ? a.key < b.key : (a.node != b.node ? a.node < b.node : a.prim < b.prim);
-    });
+    im.collect(f, parts, im.draws, im.deferred, counts);
+    Impl::sort_draws(im.draws);
+    im.issue(f, im.draws, settings_.gl_face_culling, counts);
+    return counts;
+}
 
-    glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(glm::mat4(f.projection)));
-    const glm::dmat4 rot = view_rotation(f.camera);
-    uint32_t last_node = UINT32_MAX;
-    int cull_state = -1, front_state = -1, blend_state = 0;
-    const Material* last_mat = nullptr;
-    for (const Draw& d : im.draws) {
-        const Mesh& m = s.meshes[s.mesh[d.node]];
-        const Primitive& pr = m.primitives[d.prim];
-        if (d.node != last_node) {
-            last_node = d.node;
-            // Camera-relative: translate by (world - eye) in double, then convert.
-            const glm::dmat4 mv = im.model_view(d.node, rot, eye);
-            const glm::mat3 nm = glm::mat3(glm::transpose(glm::inverse(glm::dmat3(mv))));
-            glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(mv)));
-            glUniformMatrix3fv(2, 1, GL_FALSE, glm::value_ptr(nm));
-            const int front = im.mirrored[d.node] ? 1 : 0;
-            if (front != front_state) {
-                glFrontFace(front ? GL_CW : GL_CCW);
-                front_state = front;
-            }
-        }
-        const Material& mat = im.material_of(d.node, pr);
-        if (&mat != last_mat) {
-            last_mat = &mat;
-            glUniform4f(3, mat.base_color.r, mat.base_color.g, mat.base_color.b, mat.opacity);
-            const int cull = settings_.gl_face_culling && !mat.double_sided ? 1 : 0;
-            if (cull != cull_state) {
-                cull ? glEnable(GL_CULL_FACE) : glDisable(GL_CULL_FACE);
-                cull_state = cull;
-            }
-            const int blend = mat.opacity < 0.999f ? 1 : 0;
-            if (blend != blend_state) {
-                if (blend) {
-                    glEnable(GL_BLEND);
-                    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-                    glDepthMask(GL_FALSE);
-                } else {
-                    glDisable(GL_BLEND);
-                    glDepthMask(GL_TRUE);
-                }
-                blend_state = blend;
-            }
-        }
-        const MeshRange& r = im.ranges[s.mesh[d.node]];
-        glDrawElementsBaseVertex(GL_TRIANGLES, GLsizei(pr.index_count), GL_UNSIGNED_INT,
-                                 reinterpret_cast<const void*>((r.first_index + pr.first_index) * sizeof(uint32_t)),
-                                 r.base_vertex);
-        ++counts.draw_calls;
-        counts.triangles += pr.index_count / 3;
-    }
+DrawCounts SceneRenderer::end_frame(const FrameContext& f) {
+    Impl& im = *impl_;
+    DrawCounts counts;
+    Impl::sort_draws(im.deferred);
+    im.issue(f, im.deferred, settings_.gl_face_culling, counts);
+    im.deferred.clear();
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
     glFrontFace(GL_CCW);
     return counts;
 }
+
+QueryTicket SceneRenderer::query_boxes(const FrameContext& f, std::span<const Aabb> boxes, QueryKind kind) {
+    Impl& im = *impl_;
+    if (!im.box_program) im.build_box();
+    QueryTicket t = 0;
+    const GLuint q = im.next_query(kind == QueryKind::SamplesPassed ? 0 : 1, t);
+    im.begin_boxes(f);
+    const GLenum target = kind == QueryKind::SamplesPassed ? GL_SAMPLES_PASSED : GL_ANY_SAMPLES_PASSED_CONSERVATIVE;
+    glBeginQuery(target, q);
+    for (const Aabb& b : boxes) im.draw_box(f, b);
+    glEndQuery(target);
+    im.end_boxes();
+    glDepthFunc(settings_.ties_to_last ? GL_LEQUAL : GL_LESS);
+    return t;
+}
+
+QueryTicket SceneRenderer::query_part(const FrameContext& f, uint32_t node) {
+    Impl& im = *impl_;
+    if (!im.id_program) im.id_program = Impl::link(kVertexShader, kIdFragmentShader);
+    std::vector<Draw> all, transparent;
+    DrawCounts counts;
+    im.collect(f, std::span<const uint32_t>(&node, 1), all, transparent, counts, false);
+    all.insert(all.end(), transparent.begin(), transparent.end());
+    QueryTicket t = 0;
+    const GLuint q = im.next_query(2, t);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glBeginQuery(GL_ANY_SAMPLES_PASSED, q);
+    im.issue(f, all, settings_.gl_face_culling, counts, /*ids=*/true, /*probe=*/true);
+    glEndQuery(GL_ANY_SAMPLES_PASSED);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glDepthMask(GL_TRUE);
+    return t;
+}
+
+bool SceneRenderer::query_ready(QueryTicket t) {
+    GLuint avail = 0;
+    glGetQueryObjectuiv(impl_->query_of(t), GL_QUERY_RESULT_AVAILABLE, &avail);
+    return avail != 0;
+}
+
+uint64_t SceneRenderer::query_result(QueryTicket t) {
+    GLuint64 r = 0;
+    glGetQueryObjectui64v(impl_->query_of(t), GL_QUERY_RESULT, &r);
+    return r;
+}
+
+uint64_t SceneRenderer::queries_issued() const { return impl_->queries_used; }
+
+uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const Aabb& box, int x0, int y0, int x1, int y1,
+                                           std::vector<uint8_t>* mask) {
+    Impl& im = *impl_;
+    x0 = std::clamp(x0, 0, f.width);
+    x1 = std::clamp(x1, 0, f.width);
+    y0 = std::clamp(y0, 0, f.height);
+    y1 = std::clamp(y1, 0, f.height);
+    if (x1 <= x0 || y1 <= y0) return 0;
+    if (!im.box_program) im.build_box();
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(x0, y0, x1 - x0, y1 - y0);
+    glStencilMask(0xff);
+    glClearStencil(0);
+    glClear(GL_STENCIL_BUFFER_BIT);
+    im.begin_boxes(f);
+    glStencilMask(0xff);
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_ALWAYS, 1, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);  // set where the box passes the depth test
+    im.draw_box(f, box);
+    glDisable(GL_STENCIL_TEST);
+    im.end_boxes();
+    glDisable(GL_SCISSOR_TEST);
+    const int w = x1 - x0, h = y1 - y0;
+    std::vector<uint8_t> st(size_t(w) * size_t(h));
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(x0, y0, w, h, GL_STENCIL_INDEX, GL_UNSIGNED_BYTE, st.data());
+    uint64_t n = 0;
+    for (uint8_t v : st) n += v != 0;
+    if (mask) *mask = std::move(st);
+    return n;
+}
+
+void SceneRenderer::read_depth(int x, int y, int w, int h, float* out) {
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glReadPixels(x, y, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, out);
+}
+
+DrawCounts SceneRenderer::draw_ids(const FrameContext& f, std::span<const uint32_t> parts) {
+    Impl& im = *impl_;
+    if (!im.id_program) im.id_program = Impl::link(kVertexShader, kIdFragmentShader);
+    DrawCounts counts;
+    im.draws.clear();
+    std::vector<Draw> transparent;
+    im.collect(f, parts, im.draws, transparent, counts, /*count_once=*/false);
+    Impl::sort_draws(im.draws);
+    glViewport(0, 0, f.width, f.height);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glCullFace(GL_BACK);
+    im.issue(f, im.draws, settings_.gl_face_culling, counts, true);
+    return counts;
+}
+
+const Scene& SceneRenderer::scene() const { return impl_->scene; }
+
+bool SceneRenderer::has_transparency(uint32_t node) const { return impl_->transparent_part[node] != 0; }
 
 DrawCounts SceneRenderer::draw_counting(const FrameContext& f, std::span<const uint32_t> parts) {
     Impl& im = *impl_;
@@ -355,9 +638,9 @@ Framebuffer::Framebuffer(int width, int height) : width_(width), height_(height)
     glCreateRenderbuffers(1, &color_);
     glCreateRenderbuffers(1, &depth_);
     glNamedRenderbufferStorage(color_, GL_RGBA8, width, height);
-    glNamedRenderbufferStorage(depth_, GL_DEPTH_COMPONENT24, width, height);
+    glNamedRenderbufferStorage(depth_, GL_DEPTH24_STENCIL8, width, height);
     glNamedFramebufferRenderbuffer(fbo_, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_);
-    glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+    glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, depth_);
     const GLenum st = glCheckNamedFramebufferStatus(fbo_, GL_FRAMEBUFFER);
     if (st != GL_FRAMEBUFFER_COMPLETE)
         throw RenderError(fmt::format("framebuffer {}x{} incomplete (status 0x{:x})", width, height, st));
@@ -383,6 +666,25 @@ Image Framebuffer::read() const {
     return img;
 }
 
+void Framebuffer::blit_to_bound() const {
+    GLint draw = 0;
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw);
+    glBlitNamedFramebuffer(fbo_, GLuint(draw), 0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
+                           GL_NEAREST);
+}
+
 void gl_finish() { glFinish(); }
+
+void bind_default_framebuffer() { glBindFramebuffer(GL_FRAMEBUFFER, 0); }
+
+Aabb inflate_query_box(const Aabb& box, const glm::dvec3& eye, double origin_spread, double fov_y_deg,
+                       int height_px) {
+    if (box.empty()) return box;
+    const glm::dvec3 far = glm::max(glm::abs(box.min - eye), glm::abs(box.max - eye));
+    const double d = std::max({far.x, far.y, far.z});
+    const double pixel = 2.0 * std::tan(glm::radians(fov_y_deg) * 0.5) / double(std::max(height_px, 1));
+    const double delta = std::ldexp(d + origin_spread, -16) + 0.5 * d * pixel;
+    return Aabb{box.min - glm::dvec3(delta), box.max + glm::dvec3(delta)};
+}
 
 }  // namespace cad2sg::render

@@ -15,12 +15,17 @@
 #include "cad2sg/render/camera.h"
 #include "cad2sg/render/cull.h"
 #include "cad2sg/render/errors.h"
+#include "cad2sg/render/frame_runner.h"
 #include "cad2sg/render/renderer.h"
 
 namespace cad2sg::render {
 namespace {
 
 std::string g_glfw_error;
+
+/// The occlusion techniques key O cycles through (first: none).
+constexpr const char* kOcclusionModes[] = {"", "oq", "oqany", "stencil", "odt", "oracle"};
+constexpr int kOcclusionModeCount = int(sizeof kOcclusionModes / sizeof kOcclusionModes[0]);
 
 void on_glfw_error(int code, const char* what) { g_glfw_error = fmt::format("{} (GLFW error 0x{:x})", what, code); }
 
@@ -47,6 +52,7 @@ struct Orbit {
 struct ViewerState {
     Orbit orbit, home;
     bool vfc = true, backface = false, contribution = false, face_culling = true;
+    int occlusion = 0;  ///< index into kOcclusionModes
     bool dirty_pipeline = true;
     bool dragging = false, panning = false;
     double last_x = 0, last_y = 0;
@@ -72,6 +78,7 @@ FrameStats run_viewer(const Scene& s, const ViewerOptions& opt) {
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
     glfwWindowHint(GLFW_DEPTH_BITS, 24);
+    glfwWindowHint(GLFW_STENCIL_BITS, 8);  // the stencil occlusion test
     GLFWwindow* win = glfwCreateWindow(opt.width, opt.height, "cad2sg view", nullptr, nullptr);
     if (!win)
         throw RenderError(fmt::format("cad2sg view: cannot create an OpenGL 4.5 core window: {}",
@@ -93,6 +100,14 @@ FrameStats run_viewer(const Scene& s, const ViewerOptions& opt) {
     st.vfc = opt.cull.find("vfc") != std::string::npos;
     st.backface = opt.cull.find("backface") != std::string::npos;
     st.contribution = opt.cull.find("contribution") != std::string::npos;
+    for (int k = 1; k < kOcclusionModeCount; ++k)
+        for (size_t pos = 0; pos < opt.cull.size();) {
+            size_t e = opt.cull.find(',', pos);
+            if (e == std::string::npos) e = opt.cull.size();
+            const std::string item = opt.cull.substr(pos, e - pos);
+            if (item.substr(0, item.find(':')) == kOcclusionModes[k]) st.occlusion = k;
+            pos = e + 1;
+        }
     glfwSetWindowUserPointer(win, &st);
 
     glfwSetKeyCallback(win, [](GLFWwindow* w, int key, int, int action, int) {
@@ -103,6 +118,7 @@ FrameStats run_viewer(const Scene& s, const ViewerOptions& opt) {
             case GLFW_KEY_B: v->backface = !v->backface; v->dirty_pipeline = true; break;
             case GLFW_KEY_C: v->contribution = !v->contribution; v->dirty_pipeline = true; break;
             case GLFW_KEY_F: v->face_culling = !v->face_culling; v->dirty_pipeline = true; break;
+            case GLFW_KEY_O: v->occlusion = (v->occlusion + 1) % kOcclusionModeCount; v->dirty_pipeline = true; break;
             case GLFW_KEY_R: v->orbit = v->home; break;
             case GLFW_KEY_ESCAPE:
             case GLFW_KEY_Q: glfwSetWindowShouldClose(w, GLFW_TRUE); break;
@@ -142,8 +158,7 @@ FrameStats run_viewer(const Scene& s, const ViewerOptions& opt) {
 
     RenderSettings rs;
     SceneRenderer renderer(s, rs);
-    CullPipeline pipeline;
-    std::vector<uint32_t> visible;
+    std::unique_ptr<FrameRunner> runner;
     FrameStats last;
     using Clock = std::chrono::steady_clock;
     int frame = 0;
@@ -158,9 +173,9 @@ FrameStats run_viewer(const Scene& s, const ViewerOptions& opt) {
             if (st.vfc) add("vfc");
             if (st.backface) add("backface");
             if (st.contribution) add(fmt::format("contribution:{}", opt.contribution_pixels));
-            pipeline = make_pipeline(spec.empty() ? "none" : spec, st.face_culling);
-            pipeline.prepare(s);
+            if (st.occlusion > 0) add(kOcclusionModes[st.occlusion]);
             renderer.set_gl_face_culling(st.face_culling);
+            runner = std::make_unique<FrameRunner>(s, &renderer, spec.empty() ? "none" : spec, st.face_culling);
             st.dirty_pipeline = false;
         }
         if (opt.frames > 0) st.orbit.yaw = st.home.yaw + 2.0 * std::numbers::pi * frame / opt.frames;
@@ -169,29 +184,20 @@ FrameStats run_viewer(const Scene& s, const ViewerOptions& opt) {
         fw = std::max(fw, 1);
         fh = std::max(fh, 1);
         const Camera cam = with_clip_planes(st.orbit.camera(), bounds);
-        const FrameContext fc = FrameContext::make(s, cam, fw, fh);
+        FrameContext fc = FrameContext::make(s, cam, fw, fh);
+        fc.frame = frame;
         const auto t0 = Clock::now();
-        visible.clear();
-        CullCounters cc;
-        pipeline.cull(fc, visible, cc);
-        const auto t1 = Clock::now();
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
-        const DrawCounts dc = renderer.draw_frame(fc, visible);
+        last = runner->run(fc);
         gl_finish();
         const auto t2 = Clock::now();
-        last = FrameStats{};
-        last.frame = frame;
-        last.cull_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
-        last.wall_ms = std::chrono::duration<double, std::milli>(t2 - t0).count();
-        last.nodes_visited = cc.nodes_visited;
-        last.culled = cc.culled;
-        last.parts_drawn = dc.parts;
-        last.triangles = dc.triangles;
-        last.draw_calls = dc.draw_calls;
+        last.wall_ms = std::chrono::duration<double, std::milli>(t2 - t0).count() - last.oracle_ms;
         smoothed_ms = frame == 0 ? last.wall_ms : 0.9 * smoothed_ms + 0.1 * last.wall_ms;
         const std::string title = fmt::format(
-            "cad2sg view | {:.1f} ms | {} parts | {} triangles | {} | [V]fc [B]ackface [C]ontribution [F]ace culling {}",
-            smoothed_ms, dc.parts, dc.triangles, pipeline.name(), st.face_culling ? "on" : "off");
+            "cad2sg view | {:.1f} ms | {} parts | {} triangles | {} queries ({} occluded) | {} | [V]fc [B]ackface "
+            "[C]ontribution [O]cclusion [F]ace culling {}",
+            smoothed_ms, last.parts_drawn, last.triangles, last.queries, last.queries_occluded, runner->name(),
+            st.face_culling ? "on" : "off");
         glfwSetWindowTitle(win, title.c_str());
         glfwSwapBuffers(win);
         glfwPollEvents();

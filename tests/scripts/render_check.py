@@ -137,7 +137,17 @@ def expect_error(cad2sg, args, code, text, env=None):
 
 def cmd_errors(cad2sg, out):
     os.makedirs(out, exist_ok=True)
-    expect_error(cad2sg, ["bench", "synthetic:parts:8", "--cull", "vfc,occlusion"], 64, "unknown stage 'occlusion'")
+    expect_error(cad2sg, ["bench", "synthetic:parts:8", "--cull", "vfc,occlusion"], 64, "unknown technique 'occlusion'")
+    # Invalid combinations of the occlusion techniques are usage errors.
+    expect_error(cad2sg, ["bench", "synthetic:parts:8", "--cull", "oq,oqany"], 64, "both occlusion tests")
+    expect_error(cad2sg, ["bench", "synthetic:parts:8", "--cull", "oracle,stencil"], 64, "'oracle' tests nothing")
+    expect_error(cad2sg, ["bench", "synthetic:parts:8", "--cull", "oq:x"], 64, "'oq:x' needs a number")
+    expect_error(cad2sg, ["bench", "synthetic:parts:8", "--cull", "vfc,oq", "--no-render"], 64, "needs rendering")
+    # Frame counts are bounded: no unbounded per-frame records, no endless viewer.
+    for n in ("0", "-1", "100001"):
+        expect_error(cad2sg, ["bench", "synthetic:parts:8", "--frames", n], 64, "--frames")
+        expect_error(cad2sg, ["view", "synthetic:parts:8", "--frames", n], 64, "--frames")
+    expect_error(cad2sg, ["bench", "synthetic:parts:8", "--warmup", "soon"], 64, "--warmup soon")
     expect_error(cad2sg, ["bench", "synthetic:parts:8", "--size", "12x"], 64, "--size 12x: expected WxH")
     expect_error(cad2sg, ["bench", "synthetic:parts:8", "--path", "spiral"], 64, "--path spiral")
     expect_error(cad2sg, ["bench", "synthetic:parts:8", "--compare-to", "vfc"], 64, "--compare-to vfc")

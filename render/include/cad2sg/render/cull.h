@@ -89,6 +89,14 @@ public:
     [[nodiscard]] bool conservative() const;
 
     void prepare(const Scene& s);
+    /// For traversals that visit nodes in their own order (frame_runner.h): calls every
+    /// stage's begin_frame, sets `counters` up, and writes the root's state words (size()).
+    void begin_frame(const FrameContext& f, uint32_t* root_states, CullCounters& counters);
+    /// Runs the stages on node `i` whose parent handed down `inherited` (size() words).
+    /// Returns false when a stage culls it (counted in counters.culled); else fills
+    /// `handed_down` for i's children.
+    bool visit(const FrameContext& f, uint32_t i, const uint32_t* inherited, uint32_t* handed_down,
+               CullCounters& counters);
     /// Pre-order traversal of `f.scene`: appends the ids of visible Geometry nodes (in pre-order)
     /// to `visible`, and counts visited and culled nodes. Iterative; O(visited nodes).
     void cull(const FrameContext& f, std::vector<uint32_t>& visible, CullCounters& counters);

@@ -16,14 +16,32 @@ struct FrameStats {
     uint64_t parts_drawn = 0;
     uint64_t triangles = 0;
     uint64_t draw_calls = 0;
-    int64_t diff_pixels = -1;  ///< pixels differing from the no-culling reference; -1 = not compared
+    /// Pixels differing from the no-culling reference, tie pixels not counted; -1 = not compared.
+    int64_t diff_pixels = -1;
+    /// Reference pixels at exact depth ties (colour set by the draw order alone; see
+    /// count_differing_pixels_except_ties); -1 = not compared.
+    int64_t tie_pixels = -1;
+
+    // Occlusion culling (issue 12 section 5; thesis Tables 5.5, 6.2).
+    uint64_t queries = 0;           ///< occlusion tests issued (hardware queries or software tests)
+    uint64_t queries_visible = 0;   ///< ... that answered visible
+    uint64_t queries_occluded = 0;  ///< ... that answered occluded
+    uint64_t free_visible = 0;      ///< boxes crossing the near plane: visible without a test
+    std::vector<uint64_t> saved;    ///< tests avoided, per avoidance stage (the runner's order)
+    uint64_t batches = 0;           ///< query batches (odt: stage-2 rounds + brute-force batches)
+    int64_t max_tests = -1;         ///< odt's max_tests used this frame; -1 = not applicable
+    double query_wait_ms = 0.0;     ///< CPU time blocked on test results
+    double oracle_ms = 0.0;         ///< the oracle's id pass (timed apart, not in wall_ms)
+    int64_t parts_wasted = -1;      ///< drawn parts the oracle calls invisible; -1 = not compared
+    int64_t parts_missed = -1;      ///< parts the oracle calls visible that were not drawn
 };
 
 struct Summary {
     double mean = 0.0, stddev = 0.0, min = 0.0, max = 0.0;
+    double median = 0.0, p5 = 0.0, p95 = 0.0;  ///< nearest-rank percentiles
     size_t count = 0;
 };
-/// Mean, population standard deviation, min and max of `v` (all 0 when empty).
+/// Mean, population standard deviation, min, max, median, p5 and p95 of `v` (all 0 when empty).
 [[nodiscard]] Summary summarize(const std::vector<double>& v);
 
 }  // namespace cad2sg::render

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "cad2sg/graph/scene.h"
 #include "cad2sg/render/cull.h"
@@ -27,6 +28,10 @@ struct RenderSettings {
     /// Off: every face is drawn, and the backface stage culls nothing.
     bool gl_face_culling = true;
     glm::vec3 background{0.18f, 0.2f, 0.23f};
+    /// Depth test GL_LEQUAL instead of GL_LESS: at an exact depth tie the part drawn last wins
+    /// instead of the first. Rendering a reference both ways finds the tie pixels, whose colour
+    /// depends on the draw order only (bench --compare-to none reports them apart).
+    bool ties_to_last = false;
 };
 
 struct DrawCounts {
@@ -35,7 +40,8 @@ struct DrawCounts {
     uint64_t triangles = 0;
 };
 
-/// An offscreen render target: RGBA8 color and 24-bit depth renderbuffers.
+/// An offscreen render target: RGBA8 color and a 24-bit depth + 8-bit stencil renderbuffer
+/// (the stencil test of thesis 4.3 needs the stencil planes).
 class Framebuffer {
 public:
     Framebuffer(int width, int height);
@@ -44,6 +50,8 @@ public:
     Framebuffer& operator=(const Framebuffer&) = delete;
     void bind() const;
     [[nodiscard]] Image read() const;
+    /// Copies this framebuffer's color into the framebuffer currently bound for drawing.
+    void blit_to_bound() const;
     [[nodiscard]] int width() const { return width_; }
     [[nodiscard]] int height() const { return height_; }
 
@@ -51,6 +59,14 @@ private:
     int width_, height_;
     uint32_t fbo_ = 0, color_ = 0, depth_ = 0;
 };
+
+/// What a box query counts (thesis 3.3): `SamplesPassed` = GL_SAMPLES_PASSED (the pixel count
+/// of NV_occlusion_query), `AnySamples` = GL_ANY_SAMPLES_PASSED_CONSERVATIVE (a boolean, the
+/// successor of HP_occlusion_test; "conservative" lets the GL answer from coarse tiles).
+enum class QueryKind : uint8_t { SamplesPassed, AnySamples };
+
+/// A ticket for a query issued by SceneRenderer::query_boxes; valid until the next begin_frame.
+using QueryTicket = uint32_t;
 
 class SceneRenderer {
 public:
@@ -62,13 +78,60 @@ public:
     SceneRenderer& operator=(const SceneRenderer&) = delete;
 
     /// Clears the bound framebuffer (viewport f.width x f.height) and draws `parts`
-    /// (Geometry node ids) seen from `f.camera`.
+    /// (Geometry node ids) seen from `f.camera`: begin_frame + draw_parts + end_frame.
     DrawCounts draw_frame(const FrameContext& f, std::span<const uint32_t> parts);
+
+    // --- The incremental frame API: culling traversals draw between queries (issue 12 §1).
+    /// Clears color, depth and stencil of the bound framebuffer, sets the viewport and the
+    /// draw state of `f`. Resets the query pool (earlier tickets become invalid).
+    void begin_frame(const FrameContext& f);
+    /// Draws the opaque primitives of `parts` now (sorted by the draw key inside the call:
+    /// distance bucket, material, mesh), and defers the transparent ones to end_frame, which
+    /// draws them back to front: transparent parts never write depth, so they never occlude a
+    /// later query. A part counts once per frame in DrawCounts::parts however often passed.
+    DrawCounts draw_parts(const FrameContext& f, std::span<const uint32_t> parts);
+    /// Draws the deferred transparent primitives and restores the GL state.
+    DrawCounts end_frame(const FrameContext& f);
+
+    /// Draws `boxes` (world AABBs; already inflated by the caller, see inflate_query_box)
+    /// camera-relative like the geometry, with color, depth and stencil writes off, the depth
+    /// test GL_LEQUAL and face culling off, all under ONE query of `kind` (several boxes =
+    /// a multiquery, Mattausch et al. 2008). Does not wait. Returns the ticket.
+    QueryTicket query_boxes(const FrameContext& f, std::span<const Aabb> boxes, QueryKind kind);
+    /// True when the result of `t` can be read without waiting.
+    [[nodiscard]] bool query_ready(QueryTicket t);
+    /// The query's result (samples passed, or 0/1 for AnySamples); waits for the GL if needed.
+    [[nodiscard]] uint64_t query_result(QueryTicket t);
+    /// Queries issued since begin_frame.
+    [[nodiscard]] uint64_t queries_issued() const;
+
+    /// Stencil test (thesis 4.3): clears the stencil inside `rect` (window pixels
+    /// [x0,x1) x [y0,y1)), draws `box` like a query box with the stencil op REPLACE(1) on depth
+    /// pass, reads the stencil of `rect` back and returns the count of set pixels. Synchronous.
+    /// `mask`, if given, receives the rectangle's stencil (rows bottom to top, 0 or 1).
+    [[nodiscard]] uint64_t stencil_box_pixels(const FrameContext& f, const Aabb& box, int x0, int y0, int x1,
+                                              int y1, std::vector<uint8_t>* mask = nullptr);
+    /// Reads the depth of window pixels [x, x+w) x [y, y+h) of the bound framebuffer as floats
+    /// in [0,1], rows bottom to top (GL order), into `out` (w*h values). Waits for the GL.
+    void read_depth(int x, int y, int w, int h, float* out);
+
+    /// Id pass of the oracle: draws the opaque primitives of `parts` into the bound R32UI
+    /// target with the depth test (GL_LESS, depth cleared by the caller), each fragment writing
+    /// the index of its part in `parts` plus 1. Transparent primitives are skipped.
+    DrawCounts draw_ids(const FrameContext& f, std::span<const uint32_t> parts);
+    /// Draws every primitive of part `node` under one GL_ANY_SAMPLES_PASSED query with color
+    /// and depth writes off and the depth test GL_LESS (the oracle's test of transparent parts
+    /// against the opaque depth). Returns the ticket (query_result: 0 or 1).
+    QueryTicket query_part(const FrameContext& f, uint32_t node);
+    void set_ties_to_last(bool on) { settings_.ties_to_last = on; }
+    /// True when part `node` has a transparent primitive (opacity < 0.999).
+    [[nodiscard]] bool has_transparency(uint32_t node) const;
     /// Depth-complexity pass: draws `parts` into the bound framebuffer (viewport f.width x
     /// f.height, not cleared) with the depth test, depth writes and face culling off and
     /// additive blending, every fragment writing 1.0 to every channel; state restored after.
     DrawCounts draw_counting(const FrameContext& f, std::span<const uint32_t> parts);
     [[nodiscard]] const RenderSettings& settings() const { return settings_; }
+    [[nodiscard]] const Scene& scene() const;
     void set_gl_face_culling(bool on) { settings_.gl_face_culling = on; }
 
 private:
@@ -79,5 +142,24 @@ private:
 
 /// Blocks until GL has finished all work (glFinish): frame timings are bounded by it.
 void gl_finish();
+/// Binds the default framebuffer (a window's) for drawing and reading.
+void bind_default_framebuffer();
+
+/// The box a query draws for `box` seen from `eye` with vertical field of view `fov_y_deg` in a
+/// viewport `height_px` high: `box` grown on every side by
+///   delta = 2^-16 * (D + O) + 0.5 * D * 2 tan(fov/2) / height_px,
+/// D = the largest |corner - eye| (max norm), O = `origin_spread` (the largest distance of a
+/// geometry descendant's world origin from the box, see SceneRenderer's camera-relative
+/// matrices). Why this is enough (conservative queries): a part's vertices lie inside `box`
+/// in exact arithmetic; GL sees them as float(rot * (W - eye)) * v, whose rounding error is a
+/// few float ulps (2^-24) of |W_lin v| + |t - eye| <= 2 D + O, and the box corners as
+/// float(corner - eye) with an error of one ulp of D. 2^-16 is 2^8 such ulps. The second term
+/// keeps half a pixel between the silhouettes at the box's farthest depth, so sub-pixel vertex
+/// snapping (1/256 px on llvmpipe, 1/16 px at worst on GPUs) and the rasterizer's tie rules
+/// cannot drop a pixel the part covers. Depth: the query's GL_LEQUAL test and a polygon offset
+/// of -4 depth units keep the box's depth at or in front of the part's at every pixel.
+/// Checked by the runner test QueryBoxes.InflationCoversEveryPixelOfThePart.
+[[nodiscard]] Aabb inflate_query_box(const Aabb& box, const glm::dvec3& eye, double origin_spread,
+                                     double fov_y_deg, int height_px);
 
 }  // namespace cad2sg::render

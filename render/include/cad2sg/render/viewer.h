@@ -1,9 +1,10 @@
 #pragma once
 /// `cad2sg view`: an interactive GLFW window (X11) over a Scene.
 /// Mouse: left drag orbits, right (or shift+left) drag pans, wheel zooms.
-/// Keys: V view-frustum culling, B backface culling, C contribution culling, F GL face
-/// culling, R reset the camera, Esc / Q quit. The title bar shows frame time, parts,
-/// triangles and the active stages.
+/// Keys: V view-frustum culling, B backface culling, C contribution culling, O cycles the
+/// occlusion technique (none, oq, oqany, stencil, odt, oracle), F GL face culling, R reset
+/// the camera, Esc / Q quit. The title bar shows frame time, parts, triangles, queries and
+/// the active configuration. Frames run on the FrameRunner (frame_runner.h).
 #include <glm/glm.hpp>
 
 #include <string>
@@ -16,8 +17,8 @@ namespace cad2sg::render {
 struct ViewerOptions {
     int width = 1024;
     int height = 768;
-    int frames = 0;            ///< > 0: exit after this many frames (tests); the camera orbits
-    std::string cull = "vfc";  ///< initial stages (make_pipeline spec)
+    int frames = 0;            ///< > 0: exit after this many frames (tests); the camera orbits; 0 = until closed
+    std::string cull = "vfc";  ///< initial configuration (a `--cull` spec; keys toggle its parts)
     int contribution_pixels = 4;
     glm::dvec3 up{0.0, 1.0, 0.0};
 };

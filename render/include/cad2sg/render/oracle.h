@@ -1,0 +1,45 @@
+#pragma once
+/// The exact-visibility oracle (issue 12 section 2): which parts show at least one pixel in a
+/// frame. An id pass draws the candidate parts' opaque primitives with the depth test into an
+/// R32UI target of its own, each writing its node id + 1, and reads the ids back. Parts with
+/// a transparent primitive are then drawn under a query against that depth (they never
+/// occlude and are drawn last, so this is exact for them too). Ties: two parts at exactly equal depth in a pixel go to the one drawn
+/// first in the renderer's order, as in the image.
+///
+/// It is the lower bound of every culling method's frame (`--cull oracle`: draw only that set)
+/// and the reference that says which parts a method drew in vain (wasted) or missed.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "cad2sg/render/cull.h"
+
+namespace cad2sg::render {
+
+class SceneRenderer;
+
+class VisibilityOracle {
+public:
+    /// A current GL context is required; `r` must outlive the oracle.
+    VisibilityOracle(SceneRenderer& r, int width, int height);
+    ~VisibilityOracle();
+    VisibilityOracle(const VisibilityOracle&) = delete;
+    VisibilityOracle& operator=(const VisibilityOracle&) = delete;
+
+    /// Appends to `visible` the parts of `candidates` (Geometry node ids) that show in `f`,
+    /// in the order of `candidates`. Restores the bound framebuffer and the viewport.
+    /// Waits for the GL (reads the id image back).
+    void compute(const FrameContext& f, std::span<const uint32_t> candidates, std::vector<uint32_t>& visible);
+
+private:
+    SceneRenderer& renderer_;
+    int width_, height_;
+    uint32_t fbo_ = 0, ids_ = 0, depth_ = 0;
+    std::vector<uint32_t> pixels_;
+    std::vector<uint32_t> seen_stamp_;
+    std::vector<uint32_t> transparent_, tickets_;
+    uint32_t stamp_ = 0;
+};
+
+}  // namespace cad2sg::render

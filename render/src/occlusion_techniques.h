@@ -1,0 +1,21 @@
+#pragma once
+// Private to the render module: the techniques of issue 12 defined outside frame_runner.cpp
+// (oracle.cpp, odt.cpp, zread.cpp, ...) add themselves to the registry through these.
+#include <cstdint>
+#include <vector>
+
+#include "cad2sg/render/frame_runner.h"
+
+namespace cad2sg::render {
+
+/// Appends every technique defined outside frame_runner.cpp (calls the add_* below).
+void add_occlusion_techniques(std::vector<Technique>& t);
+
+void add_oracle_technique(std::vector<Technique>& t);
+void add_odt_technique(std::vector<Technique>& t);
+void add_zread_technique(std::vector<Technique>& t);
+
+/// The parts that pass the immediate stages, in pre-order (iterative).
+void collect_candidates(Frame& fr, std::vector<uint32_t>& out);
+
+}  // namespace cad2sg::render

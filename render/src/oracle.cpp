@@ -1,0 +1,165 @@
+#include <epoxy/gl.h>
+// (epoxy first: it must precede any other GL header)
+#include "cad2sg/render/oracle.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+
+#include "cad2sg/render/errors.h"
+#include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/renderer.h"
+#include "occlusion_techniques.h"
+
+namespace cad2sg::render {
+
+VisibilityOracle::VisibilityOracle(SceneRenderer& r, int width, int height)
+    : renderer_(r), width_(width), height_(height) {
+    if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
+        throw RenderError(fmt::format("oracle id target {}x{} is out of range", width, height));
+    glCreateFramebuffers(1, &fbo_);
+    glCreateRenderbuffers(1, &ids_);
+    glCreateRenderbuffers(1, &depth_);
+    glNamedRenderbufferStorage(ids_, GL_R32UI, width, height);
+    glNamedRenderbufferStorage(depth_, GL_DEPTH24_STENCIL8, width, height);
+    glNamedFramebufferRenderbuffer(fbo_, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, ids_);
+    glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, depth_);
+    const GLenum st = glCheckNamedFramebufferStatus(fbo_, GL_FRAMEBUFFER);
+    if (st != GL_FRAMEBUFFER_COMPLETE) {
+        glDeleteFramebuffers(1, &fbo_);
+        glDeleteRenderbuffers(1, &ids_);
+        glDeleteRenderbuffers(1, &depth_);
+        throw RenderError(fmt::format("oracle id target {}x{} incomplete (status 0x{:x})", width, height, st));
+    }
+}
+
+VisibilityOracle::~VisibilityOracle() {
+    glDeleteFramebuffers(1, &fbo_);
+    glDeleteRenderbuffers(1, &ids_);
+    glDeleteRenderbuffers(1, &depth_);
+}
+
+void VisibilityOracle::compute(const FrameContext& f, std::span<const uint32_t> candidates,
+                               std::vector<uint32_t>& visible) {
+    if (f.width != width_ || f.height != height_)
+        throw RenderError(fmt::format("oracle frame {}x{} does not match its target {}x{}", f.width, f.height, width_,
+                                      height_));
+    GLint prev_draw = 0, prev_read = 0, vp[4];
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &prev_draw);
+    glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &prev_read);
+    glGetIntegerv(GL_VIEWPORT, vp);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+    const GLuint zero[4] = {0, 0, 0, 0};
+    glClearNamedFramebufferuiv(fbo_, GL_COLOR, 0, zero);
+    glDepthMask(GL_TRUE);
+    glClearNamedFramebufferfi(fbo_, GL_DEPTH_STENCIL, 0, 1.0f, 0);
+    (void)renderer_.draw_ids(f, candidates);
+    // Transparent parts: visible when a fragment passes the opaque depth (they never write
+    // depth, so they cannot hide each other).
+    transparent_.clear();
+    tickets_.clear();
+    for (uint32_t p : candidates)
+        if (renderer_.has_transparency(p)) {
+            transparent_.push_back(p);
+            tickets_.push_back(renderer_.query_part(f, p));
+        }
+    pixels_.resize(size_t(width_) * size_t(height_));
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glReadPixels(0, 0, width_, height_, GL_RED_INTEGER, GL_UNSIGNED_INT, pixels_.data());
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(prev_draw));
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(prev_read));
+    glViewport(vp[0], vp[1], vp[2], vp[3]);
+
+    const size_t n = renderer_.scene().node_count();
+    if (seen_stamp_.size() != n) seen_stamp_.assign(n, 0);
+    if (++stamp_ == 0) {
+        std::fill(seen_stamp_.begin(), seen_stamp_.end(), 0u);
+        stamp_ = 1;
+    }
+    for (uint32_t id : pixels_)
+        if (id != 0 && id - 1 < n) seen_stamp_[id - 1] = stamp_;
+    for (size_t k = 0; k < transparent_.size(); ++k)
+        if (renderer_.query_result(tickets_[k]) > 0) seen_stamp_[transparent_[k]] = stamp_;
+    for (uint32_t p : candidates)
+        if (seen_stamp_[p] == stamp_) visible.push_back(p);
+}
+
+namespace {
+
+/// `--cull oracle`: the frame's candidates (immediate stages, pre-order), the id pass
+/// (timed as FrameStats::oracle_ms), then only the visible set is drawn.
+class OracleTraversal final : public Traversal {
+public:
+    explicit OracleTraversal(SceneRenderer* r) : renderer_(r) {}
+    std::string name() const override { return "oracle"; }
+    void run(Frame& fr) override {
+        const Scene& s = fr.scene();
+        const FrameContext& f = fr.context();
+        candidates_.clear();
+        collect_candidates(fr, candidates_);
+        const auto t0 = std::chrono::steady_clock::now();
+        if (!oracle_ || oracle_w_ != f.width || oracle_h_ != f.height) {
+            oracle_ = std::make_unique<VisibilityOracle>(*renderer_, f.width, f.height);
+            oracle_w_ = f.width;
+            oracle_h_ = f.height;
+        }
+        visible_.clear();
+        oracle_->compute(f, candidates_, visible_);
+        fr.stats().oracle_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        (void)s;
+        for (uint32_t p : visible_) fr.draw(p);
+    }
+
+private:
+    SceneRenderer* renderer_;
+    std::unique_ptr<VisibilityOracle> oracle_;
+    int oracle_w_ = 0, oracle_h_ = 0;
+    std::vector<uint32_t> candidates_, visible_;
+};
+
+}  // namespace
+
+void collect_candidates(Frame& fr, std::vector<uint32_t>& out) {
+    const Scene& s = fr.scene();
+    const uint32_t n = uint32_t(s.node_count());
+    if (n == 0) return;
+    struct Entry {
+        uint32_t end;
+        uint32_t state[CullPipeline::kMaxStages];
+    };
+    std::vector<Entry> stack;
+    Entry root{n, {}};
+    fr.root_states(root.state);
+    stack.push_back(root);
+    uint32_t i = 0;
+    while (i < n) {
+        while (stack.back().end <= i) stack.pop_back();
+        Entry e;
+        if (!fr.cull_stages(i, stack.back().state, e.state)) {
+            i += s.subtree_size[i];
+            continue;
+        }
+        if (s.kind[i] == NodeKind::Geometry && s.mesh[i] >= 0) out.push_back(i);
+        if (s.subtree_size[i] > 1) {
+            e.end = i + s.subtree_size[i];
+            stack.push_back(e);
+        }
+        ++i;
+    }
+}
+
+void add_oracle_technique(std::vector<Technique>& t) {
+    Technique o;
+    o.name = "oracle";
+    o.kind = Technique::Kind::Traversal;
+    o.needs_gl = true;
+    o.forbids_test = true;
+    o.help = "exact visible set by an id pass (timed apart), then only that drawn: the lower bound";
+    o.make_traversal = [](const std::string& arg, const TechniqueEnv& env) -> std::unique_ptr<Traversal> {
+        if (!arg.empty()) throw UsageError("--cull: 'oracle' takes no ':' argument");
+        return std::make_unique<OracleTraversal>(env.renderer);
+    };
+    t.push_back(std::move(o));
+}
+
+}  // namespace cad2sg::render

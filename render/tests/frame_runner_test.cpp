@@ -1,0 +1,339 @@
+// The frame runner and the occlusion techniques on it: `--cull` parsing, pixel-exactness of
+// every conservative technique against --cull none on random views (inside boxes, across the
+// near plane, far from the origin), the query-box inflation, the oracle against a slow
+// per-part reference, and the aggressive oq:N's error bound.
+#include <gtest/gtest.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/render/camera_path.h"
+#include "cad2sg/render/context.h"
+#include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/oracle.h"
+#include "cad2sg/render/renderer.h"
+#include "cad2sg/render/synthetic_scenes.h"
+
+using namespace cad2sg;
+using namespace cad2sg::render;
+
+namespace {
+
+TEST(CullSpec, AcceptsValidCombinationsAndRejectsInvalidOnes) {
+    EXPECT_NO_THROW(validate_cull_spec("none"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,backface,oq"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,oq:16"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,oqany"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,stencil"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,oracle"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,f2b"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc", false));
+    EXPECT_THROW(validate_cull_spec("vfc,oq", false), UsageError);       // needs GL
+    EXPECT_THROW(validate_cull_spec("oq,oqany"), UsageError);            // two tests
+    EXPECT_THROW(validate_cull_spec("oracle,oq"), UsageError);           // the oracle tests nothing
+    EXPECT_THROW(validate_cull_spec("oq:-1"), UsageError);
+    EXPECT_THROW(validate_cull_spec("oq:"), UsageError);
+    EXPECT_THROW(validate_cull_spec("oqany:3"), UsageError);
+    EXPECT_THROW(validate_cull_spec("vfc,vfc"), UsageError);
+    EXPECT_THROW(validate_cull_spec("occlusion"), UsageError);
+    EXPECT_THROW(validate_cull_spec("contribution:0"), UsageError);
+    EXPECT_NE(cull_spec_help().find("oqany"), std::string::npos);
+}
+
+TEST(CullSpec, RunnerNamesAreNormalized) {
+    const Scene s = make_parts_scene(8);
+    FrameRunner a(s, nullptr, "vfc,backface");
+    EXPECT_EQ(a.name(), "vfc,backface");
+    EXPECT_EQ(a.traversal_name(), "preorder");
+    EXPECT_TRUE(a.conservative());
+    FrameRunner b(s, nullptr, "none");
+    EXPECT_EQ(b.name(), "none");
+    FrameRunner c(s, nullptr, "contribution");
+    EXPECT_FALSE(c.conservative());
+}
+
+TEST(FrameRunner, CullOnlyRunDrawsWhatThePipelineKeeps) {
+    const Scene s = make_parts_scene(200);
+    const Camera cam = with_clip_planes(CameraPath::orbit(s.world_bounds[0], {0, 1, 0}).sample(0.3), s.world_bounds[0]);
+    const FrameContext f = FrameContext::make(s, cam, 320, 240);
+    CullPipeline p = make_pipeline("vfc");
+    p.prepare(s);
+    std::vector<uint32_t> expect;
+    CullCounters cc;
+    p.cull(f, expect, cc);
+    FrameRunner r(s, nullptr, "vfc");
+    const FrameStats st = r.run(f);
+    EXPECT_EQ(r.drawn(), expect);
+    EXPECT_EQ(st.parts_drawn, expect.size());
+    EXPECT_EQ(st.nodes_visited, cc.nodes_visited);
+    EXPECT_EQ(st.culled, cc.culled);
+}
+
+class RunnerGl : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        if (!context_) context_ = create_headless_context().release();
+    }
+    static GlContext* context_;
+};
+GlContext* RunnerGl::context_ = nullptr;
+
+/// Random cameras: anywhere in (and around) the scene box, inside part boxes, and just in
+/// front of / behind a part's box face so the box crosses the near plane.
+std::vector<Camera> random_views(const Scene& s, int n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const Aabb b = s.world_bounds[0];
+    const glm::dvec3 size = b.size();
+    std::vector<uint32_t> parts;
+    for (uint32_t i = 0; i < s.node_count(); ++i)
+        if (s.kind[i] == NodeKind::Geometry && s.mesh[i] >= 0) parts.push_back(i);
+    std::vector<Camera> cams;
+    for (int k = 0; k < n; ++k) {
+        Camera c;
+        const int mode = k % 3;
+        auto in_box = [&](const Aabb& a, double grow) {
+            const glm::dvec3 g = a.size() * grow;
+            return a.min - g + (a.size() + 2.0 * g) * glm::dvec3(u(rng), u(rng), u(rng));
+        };
+        if (mode == 0) {
+            c.eye = in_box(b, 0.3);
+        } else {
+            const Aabb& pb = s.world_bounds[parts[size_t(u(rng) * double(parts.size())) % parts.size()]];
+            c.eye = in_box(pb, mode == 1 ? 0.0 : 0.02);
+            if (mode == 2) {  // onto a face of the box, a hair outside or inside
+                const int axis = int(u(rng) * 3.0) % 3;
+                c.eye[axis] = (u(rng) < 0.5 ? pb.min[axis] : pb.max[axis]) + (u(rng) - 0.5) * 1e-3 * (size[axis] + 1e-9);
+            }
+        }
+        c.target = in_box(b, 0.0);
+        if (glm::length(c.target - c.eye) < 1e-6 * glm::length(size)) c.target = c.eye + glm::dvec3(1, 0.1, 0.2);
+        c.fov_y_deg = 30.0 + 60.0 * u(rng);
+        cams.push_back(with_clip_planes(c, b));
+    }
+    return cams;
+}
+
+struct ExactnessReport {
+    int views = 0;
+    int64_t diff = 0;
+    int differing_views = 0;
+    uint64_t queries = 0, occluded = 0;
+    uint64_t parts_none = 0, parts = 0;
+    uint64_t missed = 0;  ///< parts the oracle calls visible that the technique did not draw
+    int64_t ties = 0;     ///< reference pixels at exact depth ties (not compared)
+};
+
+/// Every view: --cull none into its own framebuffer, then `spec` into another; counts the
+/// pixels that differ.
+ExactnessReport compare_with_none(const Scene& s, const std::string& spec, const std::vector<Camera>& cams, int w,
+                                  int h) {
+    SceneRenderer r(s);
+    Framebuffer ref_fb(w, h), fb(w, h);
+    FrameRunner none(s, &r, "none"), run(s, &r, spec);
+    VisibilityOracle oracle(r, w, h);
+    std::vector<uint32_t> all, vis;
+    for (uint32_t i = 0; i < s.node_count(); ++i)
+        if (s.kind[i] == NodeKind::Geometry && s.mesh[i] >= 0) all.push_back(i);
+    std::vector<uint8_t> drawn(s.node_count());
+    ExactnessReport rep;
+    int frame = 0;
+    for (const Camera& cam : cams) {
+        FrameContext f = FrameContext::make(s, cam, w, h);
+        f.frame = frame++;
+        ref_fb.bind();
+        r.set_ties_to_last(true);
+        (void)none.run(f);
+        const Image ref_last = ref_fb.read();
+        r.set_ties_to_last(false);
+        rep.parts_none += none.run(f).parts_drawn;
+        const Image ref = ref_fb.read();
+        fb.bind();
+        const FrameStats st = run.run(f);
+        const Image img = fb.read();
+        int64_t ties = 0;
+        const int64_t d = count_differing_pixels_except_ties(img, ref, ref_last, &ties);
+        rep.ties += ties;
+        vis.clear();
+        oracle.compute(f, all, vis);
+        std::fill(drawn.begin(), drawn.end(), 0);
+        for (uint32_t p : run.drawn()) drawn[p] = 1;
+        uint64_t missed = 0;
+        for (uint32_t p : vis) missed += !drawn[p];
+        rep.missed += missed;
+        if (d > 0 && std::getenv("CAD2SG_DEBUG_EXACT"))
+            std::printf("  view %d: %lld px differ, %llu visible parts missed, eye (%g %g %g) near %g\n", f.frame,
+                        (long long)d, (unsigned long long)missed, cam.eye.x, cam.eye.y, cam.eye.z, cam.near_clip);
+        rep.diff += d;
+        rep.differing_views += d > 0;
+        rep.queries += st.queries;
+        rep.occluded += st.queries_occluded;
+        rep.parts += st.parts_drawn;
+        ++rep.views;
+    }
+    return rep;
+}
+
+/// A parts scene with a few transparent parts (never occluders) and one far from the origin.
+Scene test_scene(int parts) {
+    Scene s = make_parts_scene(parts);
+    Material glass;
+    glass.name = "glass";
+    glass.base_color = {0.4f, 0.8f, 0.5f};
+    glass.opacity = 0.5f;
+    s.materials.push_back(glass);
+    int k = 0;
+    for (uint32_t i = 0; i < s.node_count(); ++i)
+        if (s.kind[i] == NodeKind::Geometry && s.mesh[i] >= 0 && ++k % 11 == 0)
+            s.material_override[i] = int32_t(s.materials.size() - 1);
+    return s;
+}
+
+TEST_F(RunnerGl, ConservativeTechniquesArePixelIdenticalToNoCulling) {
+    const Scene parts = test_scene(300);
+    const Scene city = make_city_scene(5);
+    const std::vector<Camera> vp = random_views(parts, 48, 7), vc = random_views(city, 48, 11);
+    for (const char* spec : {"oq", "vfc,backface,oqany", "vfc,stencil", "vfc,f2b", "vfc,backface,oracle"}) {
+        for (int which = 0; which < 2; ++which) {
+            const Scene& s = which ? city : parts;
+            const ExactnessReport r = compare_with_none(s, spec, which ? vc : vp, 80, 60);
+            std::printf("%-22s %s: %d views, %lld px differ (%d views; %lld tie px), %llu queries (%llu occluded), "
+                        "parts %llu/%llu\n",
+                        spec, which ? "city " : "parts", r.views, (long long)r.diff, r.differing_views, (long long)r.ties,
+                        (unsigned long long)r.queries, (unsigned long long)r.occluded, (unsigned long long)r.parts,
+                        (unsigned long long)r.parts_none);
+            EXPECT_EQ(r.diff, 0) << spec << (which ? " city" : " parts");
+            EXPECT_EQ(r.missed, 0u) << spec << (which ? " city" : " parts");
+        }
+    }
+}
+
+TEST_F(RunnerGl, QueriesCullSomethingOnAnOccludedScene) {
+    // The city from street level: most buildings hide behind the first rows.
+    const Scene city = make_city_scene(6);
+    const CameraPath walk = CameraPath::walk(city.world_bounds[0], {0, 1, 0});
+    std::vector<Camera> cams;
+    for (int i = 0; i < 6; ++i) cams.push_back(with_clip_planes(walk.frame(i, 6), city.world_bounds[0]));
+    const ExactnessReport r = compare_with_none(city, "vfc,oq", cams, 160, 120);
+    EXPECT_EQ(r.diff, 0);
+    EXPECT_GT(r.occluded, 0u);
+    EXPECT_LT(r.parts, r.parts_none);
+}
+
+// The inflation of inflate_query_box: for random parts (mirrored, thin, far from the origin,
+// seen at grazing angles), every pixel the part covers passes the query box's depth test
+// against the part's own depth.
+TEST_F(RunnerGl, QueryBoxInflationCoversEveryPixelOfThePart) {
+    for (const double offset : {0.0, 1e5}) {
+        Scene s = make_parts_scene(60, 3);
+        for (uint32_t i = 0; i < s.node_count(); ++i) s.local[i][3] += glm::dvec4(offset, -offset, offset, 0.0) * double(i == 0);
+        s.update_world();
+        SceneRenderer r(s);
+        const int w = 128, h = 96;
+        Framebuffer fb(w, h);
+        fb.bind();
+        const std::vector<Camera> cams = random_views(s, 40, 5);
+        int64_t checked = 0, missing = 0;
+        std::vector<uint8_t> mask;
+        std::vector<uint32_t> one(1);
+        for (size_t k = 0; k < cams.size(); ++k) {
+            const FrameContext f = FrameContext::make(s, cams[k], w, h);
+            r.begin_frame(f);
+            (void)r.end_frame(f);
+            const Image empty = fb.read();
+            for (uint32_t p = 1; p < s.node_count(); ++p) {
+                if (s.kind[p] != NodeKind::Geometry || s.mesh[p] < 0 || (p + k) % 4) continue;
+                const Aabb q = inflate_query_box(s.world_bounds[p], f.camera.eye, 0.0, f.camera.fov_y_deg, h);
+                const ScreenBox sb = project_box(q, f.clip_from_world, w, h);
+                if (!sb.visible || sb.crosses_near) continue;  // no query is drawn there
+                one[0] = p;
+                r.begin_frame(f);
+                (void)r.draw_parts(f, one);
+                (void)r.end_frame(f);
+                const Image img = fb.read();
+                (void)r.stencil_box_pixels(f, q, 0, 0, w, h, &mask);
+                for (int y = 0; y < h; ++y)
+                    for (int x = 0; x < w; ++x) {
+                        const size_t pi = (size_t(h - 1 - y) * size_t(w) + size_t(x)) * 4;  // img rows top-down
+                        const bool covered = !std::equal(img.rgba.begin() + std::ptrdiff_t(pi),
+                                                         img.rgba.begin() + std::ptrdiff_t(pi + 4),
+                                                         empty.rgba.begin() + std::ptrdiff_t(pi));
+                        if (!covered) continue;
+                        ++checked;
+                        if (!mask[size_t(y) * size_t(w) + size_t(x)]) ++missing;
+                    }
+            }
+        }
+        std::printf("offset %g: %lld covered pixels checked, %lld not under the query box\n", offset,
+                    (long long)checked, (long long)missing);
+        EXPECT_GT(checked, 1000);
+        EXPECT_EQ(missing, 0);
+    }
+}
+
+// The oracle's set against a slow per-part reference: a part is visible exactly when the
+// image without it differs from the full image (every part has its own colour here).
+TEST_F(RunnerGl, OracleSetMatchesSlowPerPartReference) {
+    Scene s = make_parts_scene(80, 9);
+    std::vector<uint32_t> parts;
+    for (uint32_t i = 0; i < s.node_count(); ++i)
+        if (s.kind[i] == NodeKind::Geometry && s.mesh[i] >= 0) {
+            Material m;
+            m.name = "p" + std::to_string(i);
+            m.base_color = {float((i * 37) % 255) / 255.f, float((i * 91) % 255) / 255.f, float((i * 53) % 255) / 255.f};
+            m.double_sided = true;
+            s.materials.push_back(m);
+            s.material_override[i] = int32_t(s.materials.size() - 1);
+            parts.push_back(i);
+        }
+    SceneRenderer r(s);
+    const int w = 96, h = 72;
+    Framebuffer fb(w, h);
+    VisibilityOracle oracle(r, w, h);
+    const std::vector<Camera> cams = random_views(s, 8, 21);
+    int mismatches = 0, visible_total = 0;
+    for (const Camera& cam : cams) {
+        const FrameContext f = FrameContext::make(s, cam, w, h);
+        fb.bind();
+        (void)r.draw_frame(f, parts);
+        const Image full = fb.read();
+        std::vector<uint32_t> vis;
+        oracle.compute(f, parts, vis);
+        std::vector<uint8_t> in(s.node_count(), 0);
+        for (uint32_t p : vis) in[p] = 1;
+        visible_total += int(vis.size());
+        for (uint32_t p : parts) {
+            std::vector<uint32_t> others;
+            for (uint32_t q : parts)
+                if (q != p) others.push_back(q);
+            fb.bind();
+            (void)r.draw_frame(f, others);
+            const bool shows = count_differing_pixels(fb.read(), full) > 0;
+            if (shows != bool(in[p])) ++mismatches;
+        }
+    }
+    EXPECT_GT(visible_total, 0);
+    EXPECT_EQ(mismatches, 0);
+}
+
+// oq:N calls a box occluded when at most N of its samples pass. A pixel that differs from
+// the reference shows, there, a part that was not drawn; its culled ancestor's box passed the
+// depth test at that pixel when queried (the depth then was at least the final one). So the
+// differing pixels of a frame are at most N times its occluded queries: the bound pinned here.
+TEST_F(RunnerGl, AggressiveQueryThresholdStaysUnderItsBound) {
+    const Scene city = make_city_scene(5);
+    const std::vector<Camera> cams = random_views(city, 30, 3);
+    const int n = 8;
+    const ExactnessReport r = compare_with_none(city, "vfc,oq:8", cams, 128, 96);
+    std::printf("oq:%d: %lld px differ over %d views, bound %llu\n", n, (long long)r.diff, r.views,
+                (unsigned long long)(n * r.occluded));
+    EXPECT_LE(uint64_t(r.diff), uint64_t(n) * r.occluded);
+    EXPECT_GT(r.occluded, 0u);
+}
+
+}  // namespace
