@@ -27,6 +27,7 @@ struct SamplesArgs {
     std::string out;
     double scale = 0.0;  // 0 = the sample's default scale
     uint64_t seed = 1;
+    int detail = 1;  // 1 = as designed (the default files)
     bool list = false;
     bool describe = false;
     bool json = false;
@@ -102,11 +103,13 @@ int run_describe(const SamplesArgs& a, double scale) {
         }
     } cleanup{tmpdir};
 
-    const auto res = samples::generate(a.name, scale, a.seed, out, make_progress(!a.quiet_progress));
+    const auto res =
+        samples::generate(a.name, scale, a.seed, out, make_progress(!a.quiet_progress), a.detail);
     nlohmann::json j;
     j["sample"] = a.name;
     j["scale"] = scale;
     j["seed"] = a.seed;
+    j["detail"] = a.detail;
     j["parts"] = res.counts.parts;
     j["unique_parts"] = res.counts.unique_parts;
     j["assemblies"] = res.counts.assemblies;
@@ -145,7 +148,7 @@ int run_describe(const SamplesArgs& a, double scale) {
     } catch (const InputError& e) {
         // The STEP importer may not exist yet: fall back to meshing the unique parts here.
         spdlog::warn("samples: cannot import the generated file ({}); estimating triangles", e.what());
-        const uint64_t est = samples::estimate_triangles(a.name, scale, a.seed);
+        const uint64_t est = samples::estimate_triangles(a.name, scale, a.seed, a.detail);
         j["triangles"] = est;
         j["triangles_estimated"] = true;
         tri_line = fmt::format("{} drawn (estimated: unique parts meshed at the default deflection)", est);
@@ -158,7 +161,7 @@ int run_describe(const SamplesArgs& a, double scale) {
         std::cout << j.dump(2) << "\n";
         return 0;
     }
-    fmt::print("sample        {} (scale {:g}, seed {})\n", a.name, scale, a.seed);
+    fmt::print("sample        {} (scale {:g}, seed {}, detail {})\n", a.name, scale, a.seed, a.detail);
     fmt::print("parts         {} instances, {} unique\n", res.counts.parts, res.counts.unique_parts);
     fmt::print("assemblies    {} products, {} components\n", res.counts.assemblies, res.counts.components);
     fmt::print("depth         {} assembly levels\n", res.counts.depth);
@@ -179,10 +182,12 @@ int run_samples(SamplesArgs& a) {
     const double scale = a.scale == 0.0 ? info.default_scale : a.scale;
     if (a.describe) return run_describe(a, scale);
     if (a.out.empty()) throw UsageError("samples: give an output file with -o OUT.step");
-    const auto res = samples::generate(a.name, scale, a.seed, a.out, make_progress(!a.quiet_progress));
+    const auto res =
+        samples::generate(a.name, scale, a.seed, a.out, make_progress(!a.quiet_progress), a.detail);
     if (a.json) {
         nlohmann::json j{{"sample", a.name},           {"scale", scale},
-                         {"seed", a.seed},             {"parts", res.counts.parts},
+                         {"seed", a.seed},             {"detail", a.detail},
+                         {"parts", res.counts.parts},
                          {"unique_parts", res.counts.unique_parts}, {"depth", res.counts.depth},
                          {"step_bytes", res.step_bytes}, {"seconds", res.seconds}};
         nlohmann::json files = nlohmann::json::array();
@@ -206,6 +211,12 @@ const bool registered = register_command(
         cmd.add_option("--scale", a->scale,
                        "Multiplies part counts (1 = the thesis's size; default: the sample's default scale)");
         cmd.add_option("--seed", a->seed, "Random seed (same seed, same file)");
+        cmd.add_option("--detail", a->detail,
+                       fmt::format("Heavier geometry: about N times the triangles per part from small real "
+                                   "features (rivet and bolt heads, beads), same parts and structure; 1 (default) = "
+                                   "the sample as designed. E.g. city/bigcity 20, f1 9, picker 2 reach the "
+                                   "thesis's triangle budgets (docs/samples.md). 1..{}",
+                                   samples::kMaxDetail));
         cmd.add_flag("--list", a->list,
                      "List the samples (or only NAME) with default scale and part counts; with --json, "
                      "also the designed counts at --scale/--seed");
@@ -216,6 +227,7 @@ const bool registered = register_command(
         return [a, &cmd]() -> int {
             if (cmd.count("--scale") && !(a->scale > 0.0 && std::isfinite(a->scale)))
                 throw UsageError(fmt::format("--scale must be a number > 0 (got {})", a->scale));
+            samples::check_detail(a->detail);
             return run_samples(*a);
         };
     });

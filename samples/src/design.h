@@ -176,5 +176,14 @@ void write_step(const Design& d, const std::filesystem::path& path, const Progre
 void canonicalize_step_file(const std::filesystem::path& path);
 /// Triangles drawn when each unique part is meshed at the importer's default deflection.
 uint64_t estimate_design_triangles(const Design& d);
+/// Triangles of one part meshed with `linear_deflection` (mm; <= 0: the importer's default,
+/// 0.001 of the part's box diagonal) and an angular deflection of 20 degrees.
+uint64_t part_triangles(const Part& part, double linear_deflection = 0.0);
+
+/// Heavier samples (`cad2sg samples --detail N`, issue 12 section 3): gives every part about
+/// `level` times its triangles by adding small real features to its own primitives (rivet
+/// and bolt heads on box, prism and cap faces, beads around cylinders and tubes). Structure, names, colors
+/// and part counts are unchanged; level <= 1 leaves the design untouched. Deterministic.
+void add_detail(Design& d, int level);
 
 }  // namespace cad2sg::samples::detail

@@ -74,10 +74,13 @@ void check_scale(double scale) {
     if (scale > 64.0) throw UsageError(fmt::format("--scale {} is too large (at most 64)", scale));
 }
 
-Design build(std::string_view name, double scale, uint64_t seed) {
+Design build(std::string_view name, double scale, uint64_t seed, int detail = 1) {
     const Entry& e = find_entry(name);
     check_scale(scale);
-    return e.make(scale, seed);
+    check_detail(detail);
+    Design d = e.make(scale, seed);
+    detail::add_detail(d, detail);
+    return d;
 }
 
 nlohmann::json animation_json(const Design& d) {
@@ -126,19 +129,24 @@ const std::vector<SampleInfo>& catalogue() {
 
 const SampleInfo& find_sample(std::string_view name) { return find_entry(name).info; }
 
+void check_detail(int detail) {
+    if (detail < 1 || detail > kMaxDetail)
+        throw UsageError(fmt::format("--detail must be an integer in [1, {}] (got {})", kMaxDetail, detail));
+}
+
 DesignedCounts designed_counts(std::string_view name, double scale, uint64_t seed) {
     return detail::count(build(name, scale, seed));
 }
 
-uint64_t estimate_triangles(std::string_view name, double scale, uint64_t seed) {
-    return detail::estimate_design_triangles(build(name, scale, seed));
+uint64_t estimate_triangles(std::string_view name, double scale, uint64_t seed, int detail) {
+    return detail::estimate_design_triangles(build(name, scale, seed, detail));
 }
 
 GenerateResult generate(std::string_view name, double scale, uint64_t seed,
-                        const std::filesystem::path& out, const ProgressFn& progress) {
+                        const std::filesystem::path& out, const ProgressFn& progress, int detail) {
     const auto t0 = std::chrono::steady_clock::now();
     if (out.empty()) throw UsageError("samples: no output path (-o OUT.step)");
-    const Design d = build(name, scale, seed);
+    const Design d = build(name, scale, seed, detail);
     GenerateResult res;
     res.counts = detail::count(d);
     spdlog::debug("samples: {} scale {} seed {}: {} parts, {} unique, {} components", name, scale,

@@ -364,25 +364,30 @@ StepSummary inspect_step(const std::filesystem::path& path) {
 
 namespace cad2sg::samples::detail {
 
-uint64_t estimate_design_triangles(const Design& d) {
-    const std::vector<uint64_t> pinst = part_instances(d);
-    uint64_t total = 0;
-    for (size_t i = 0; i < d.parts.size(); ++i) {
-        if (!pinst[i]) continue;
-        TopoDS_Shape s = make_part_shape(d.parts[i]);
+uint64_t part_triangles(const Part& part, double linear_deflection) {
+    TopoDS_Shape s = make_part_shape(part);
+    if (!(linear_deflection > 0.0)) {
         Bnd_Box b;
         BRepBndLib::Add(s, b);
         const double diag = b.IsVoid() ? 1.0 : std::sqrt(b.SquareExtent());
-        // The importer's default: linear 0.001 of the part's diagonal, angular 20 degrees.
-        BRepMesh_IncrementalMesh mesh(s, 0.001 * diag, Standard_False, 20.0 * M_PI / 180.0, Standard_False);
-        uint64_t tris = 0;
-        for (TopExp_Explorer ex(s, TopAbs_FACE); ex.More(); ex.Next()) {
-            TopLoc_Location loc;
-            Handle(Poly_Triangulation) t = BRep_Tool::Triangulation(TopoDS::Face(ex.Current()), loc);
-            if (!t.IsNull()) tris += static_cast<uint64_t>(t->NbTriangles());
-        }
-        total += tris * pinst[i];
+        linear_deflection = 0.001 * diag;
     }
+    // The importer's default: linear 0.001 of the part's diagonal, angular 20 degrees.
+    BRepMesh_IncrementalMesh mesh(s, linear_deflection, Standard_False, 20.0 * M_PI / 180.0, Standard_False);
+    uint64_t tris = 0;
+    for (TopExp_Explorer ex(s, TopAbs_FACE); ex.More(); ex.Next()) {
+        TopLoc_Location loc;
+        Handle(Poly_Triangulation) t = BRep_Tool::Triangulation(TopoDS::Face(ex.Current()), loc);
+        if (!t.IsNull()) tris += static_cast<uint64_t>(t->NbTriangles());
+    }
+    return tris;
+}
+
+uint64_t estimate_design_triangles(const Design& d) {
+    const std::vector<uint64_t> pinst = part_instances(d);
+    uint64_t total = 0;
+    for (size_t i = 0; i < d.parts.size(); ++i)
+        if (pinst[i]) total += part_triangles(d.parts[i]) * pinst[i];
     return total;
 }
 

@@ -204,3 +204,49 @@ TEST(SamplesHardcases, SpansTwelveOrdersOfMagnitude) {
         if (m.triangle_count() > 0 && m.bounds.diagonal() < 1e-4 && m.bounds.diagonal() > 1e-6) tiny = true;
     EXPECT_TRUE(tiny);
 }
+
+// --detail (issue 12 section 3): heavier geometry, same structure.
+TEST(SamplesDetail, LevelOneIsTheSampleAsDesigned) {
+    const fs::path committed = fs::path(CAD2SG_SOURCE_DIR) / "samples/data/gearbox.step";
+    const fs::path out = temp_dir() / "gearbox-detail1.step";
+    samples::generate("gearbox", 1.0, 1, out, {}, 1);
+    EXPECT_TRUE(slurp(out) == slurp(committed));
+}
+
+TEST(SamplesDetail, OutOfRangeLevelIsAUsageError) {
+    EXPECT_THROW(samples::check_detail(0), UsageError);
+    EXPECT_THROW(samples::check_detail(samples::kMaxDetail + 1), UsageError);
+    EXPECT_NO_THROW(samples::check_detail(samples::kMaxDetail));
+    EXPECT_THROW((void)samples::estimate_triangles("gearbox", 1.0, 1, -3), UsageError);
+    EXPECT_THROW(samples::generate("gearbox", 1.0, 1, temp_dir() / "bad-detail.step", {}, 0), UsageError);
+    EXPECT_FALSE(fs::exists(temp_dir() / "bad-detail.step"));
+}
+
+TEST(SamplesDetail, MultipliesTrianglesAndKeepsTheParts) {
+    for (const Case c : {Case{"city", 0.05}, Case{"picker", 0.02}}) {
+        const uint64_t t1 = samples::estimate_triangles(c.name, c.scale, 1);
+        const uint64_t t4 = samples::estimate_triangles(c.name, c.scale, 1, 4);
+        const double ratio = double(t4) / double(t1);
+        EXPECT_GT(ratio, 2.5) << c.name << ": " << t1 << " -> " << t4;
+        EXPECT_LT(ratio, 5.5) << c.name << ": " << t1 << " -> " << t4;
+    }
+}
+
+TEST(SamplesDetail, DetailedFileImportsWithTheSamePartsAndIsDeterministic) {
+    const fs::path a = temp_dir() / "gearbox-d3-a.step", b = temp_dir() / "gearbox-d3-b.step";
+    const auto res = samples::generate("gearbox", 1.0, 1, a, {}, 3);
+    samples::generate("gearbox", 1.0, 1, b, {}, 3);
+    EXPECT_TRUE(slurp(a) == slurp(b)) << "same detail, same bytes";
+    const auto plain = samples::designed_counts("gearbox", 1.0, 1);
+    EXPECT_EQ(res.counts.parts, plain.parts);
+    EXPECT_EQ(res.counts.unique_parts, plain.unique_parts);
+    ImportOptions opt;
+    ImportReport rep;
+    const Scene s = import_file(a, opt, rep);
+    const SceneStats st = compute_stats(s);
+    EXPECT_EQ(st.parts, plain.parts);
+    EXPECT_EQ(st.meshes, plain.unique_parts);
+    EXPECT_TRUE(s.validate().empty());
+    EXPECT_GT(double(st.triangles), 2.0 * double(samples::find_sample("gearbox").triangles_at_scale_1));
+    EXPECT_TRUE(res.counts.bounds.contains(st.bounds, 1e-6));
+}

@@ -65,6 +65,18 @@ struct SampleInfo {
 /// Throws UsageError for an unknown name or a scale that is not finite and > 0.
 [[nodiscard]] DesignedCounts designed_counts(std::string_view name, double scale, uint64_t seed = 1);
 
+/// The largest `detail` level accepted by generate() / estimate_triangles().
+inline constexpr int kMaxDetail = 64;
+/// `detail` (>= 1) in generate() / estimate_triangles(): 1 is the sample as designed (the
+/// default files, byte for byte); N > 1 gives every part about N times its triangles through
+/// small real features on its own primitives (rivet and bolt heads on box, prism and cap faces,
+/// beads around cylinders and tubes), same structure, names, colors and part counts (designed_counts() has no
+/// detail; generate()'s counts do, their bounds grown by the heads that stand out of a
+/// face, at most 2 % of a part's diagonal). Each part is meshed twice more to size its
+/// features: seconds, not minutes.
+/// Throws UsageError outside [1, kMaxDetail].
+void check_detail(int detail);
+
 /// What `generate` did.
 struct GenerateResult {
     DesignedCounts counts;
@@ -80,13 +92,15 @@ struct GenerateResult {
 /// "samples: write" through `progress` (may be empty).
 /// Throws UsageError (unknown name, bad scale), OutputError (cannot write `out`).
 GenerateResult generate(std::string_view name, double scale, uint64_t seed,
-                        const std::filesystem::path& out, const ProgressFn& progress = {});
+                        const std::filesystem::path& out, const ProgressFn& progress = {},
+                        int detail = 1);
 
 /// Triangles drawn at `scale` when every unique part is tessellated the way the importer does by
 /// default (linear deflection 0.001 of the part's box diagonal, angular 20 degrees) and counted
 /// once per instance. Builds the unique parts' shapes (no STEP writing). A cross-check of the
 /// importer's figure and the basis of `SampleInfo::default_scale`.
-[[nodiscard]] uint64_t estimate_triangles(std::string_view name, double scale, uint64_t seed = 1);
+[[nodiscard]] uint64_t estimate_triangles(std::string_view name, double scale, uint64_t seed = 1,
+                                          int detail = 1);
 
 /// What a STEP file holds, read back with OpenCASCADE's own XDE reader (independent of
 /// cad2sg's importer): used by the tests to check that the file says what was designed.
