@@ -58,5 +58,6 @@ endforeach()
 add_test(NAME samples_list COMMAND ${PYTHON3} ${_sm_py} list $<TARGET_FILE:cad2sg>)
 add_test(NAME samples_describe COMMAND ${PYTHON3} ${_sm_py} describe $<TARGET_FILE:cad2sg> boombox 0.05)
 add_test(NAME samples_bad_input COMMAND ${PYTHON3} ${_sm_py} bad $<TARGET_FILE:cad2sg> ${_sm_out}/bad)
-set_tests_properties(samples_list samples_describe samples_bad_input PROPERTIES
+add_test(NAME samples_detail COMMAND ${PYTHON3} ${_sm_py} detail $<TARGET_FILE:cad2sg> ${_sm_out}/detail)
+set_tests_properties(samples_list samples_describe samples_bad_input samples_detail PROPERTIES
   LABELS "e2e;samples" TIMEOUT 120)

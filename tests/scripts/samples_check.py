@@ -16,7 +16,10 @@
   bad     CAD2SG DIR
       unknown name -> exit 64 naming the known samples; --scale 0 -> 64; an unwritable output
       (missing directory, a directory in the way, a side file that cannot be written) -> 3;
-      nothing left behind in any case.
+      nothing left behind in any case; --detail 0 / 65 -> 64.
+  detail  CAD2SG DIR
+      `--detail 3` on gearbox: the same parts, meshes and depth as `--detail 1` (info --json),
+      2-4.5x the triangles, the same bytes on a second run.
 """
 import filecmp
 import json
@@ -169,6 +172,8 @@ def cmd_bad(cad2sg, outdir):
     expect_exit([cad2sg, "samples", "f1", "-o", out, "--scale", "0"], 64, "--scale", w)
     expect_exit([cad2sg, "samples", "f1", "-o", out, "--scale", "-2"], 64, "--scale", w)
     expect_exit([cad2sg, "samples", "f1"], 64, "-o", w)
+    expect_exit([cad2sg, "samples", "gearbox", "-o", out, "--detail", "0"], 64, "--detail", w)
+    expect_exit([cad2sg, "samples", "gearbox", "-o", out, "--detail", "65"], 64, "--detail", w)
     missing = os.path.join(outdir, "no-such-dir", "x.step")
     expect_exit([cad2sg, "samples", "gearbox", "-o", missing, "--no-progress"], 3, missing, w)
     expect_exit([cad2sg, "samples", "gearbox", "-o", os.path.join(outdir, "a_dir"), "--no-progress"], 3,
@@ -178,6 +183,29 @@ def cmd_bad(cad2sg, outdir):
     if os.listdir(os.path.join(outdir, "a_dir")) or os.listdir(os.path.join(outdir, "b.anim.json")):
         fail("something was written inside the directories in the way")
     print("bad inputs: exit 64/3, nothing left")
+
+
+def cmd_detail(cad2sg, outdir):
+    shutil.rmtree(outdir, ignore_errors=True)
+    os.makedirs(outdir)
+    info = {}
+    for d in ("1", "3"):
+        step = os.path.join(outdir, "gearbox-d%s.step" % d)
+        run_ok([cad2sg, "samples", "gearbox", "-o", step, "--detail", d, "--no-progress"])
+        info[d] = json.loads(run_ok([cad2sg, "info", step, "--json"]).stdout)
+    for k in ("parts", "meshes", "max_depth"):
+        if info["1"][k] != info["3"][k]:
+            fail("--detail 3 changed %s: %r -> %r" % (k, info["1"][k], info["3"][k]))
+    ratio = info["3"]["triangles"] / info["1"]["triangles"]
+    if not 2.0 <= ratio <= 4.5:
+        fail("--detail 3: %d -> %d triangles (%.2fx), expected 2-4.5x" % (
+            info["1"]["triangles"], info["3"]["triangles"], ratio))
+    again = os.path.join(outdir, "gearbox-d3-again.step")
+    run_ok([cad2sg, "samples", "gearbox", "-o", again, "--detail", "3", "--no-progress"])
+    if not filecmp.cmp(again, os.path.join(outdir, "gearbox-d3.step"), shallow=False):
+        fail("--detail 3: a second run gave other bytes")
+    print("--detail 3: %d -> %d triangles (%.2fx), same parts, same bytes again" % (
+        info["1"]["triangles"], info["3"]["triangles"], ratio))
 
 
 def main():
@@ -195,6 +223,8 @@ def main():
         cmd_describe(*a)
     elif cmd == "bad":
         cmd_bad(*a)
+    elif cmd == "detail":
+        cmd_detail(*a)
     else:
         fail("unknown check " + cmd)
 
