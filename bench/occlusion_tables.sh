@@ -1,37 +1,44 @@
 #!/usr/bin/env bash
 # The occlusion-culling tables of issue 12 section 5 (docs/benchmarks-occlusion.md): every
 # configuration of a table in ONE `cad2sg bench` run, interleaved frame by frame, so the
-# ratios come from the same run on the same (shared, noisy) machine.
-# Usage: bench/occlusion_tables.sh CAD2SG_BINARY OUTDIR [FRAMES] [TABLES]
-#   TABLES: a subset of "t41 t52 t62 oracle" (default all). Samples are generated into OUTDIR.
+# ratios come from the same run on the same (shared, noisy) machine. COMPARE=1 adds
+# --compare-to none (reference image, tie-aware pixel diff, oracle wasted/missed parts).
+# Usage: bench/occlusion_tables.sh CAD2SG_BINARY OUTDIR [FRAMES] [TABLES] [WARMUP]
+#   TABLES: a subset of "t41 t52 t62" (default all). Samples are generated at --scale 1 into
+#   OUTDIR and converted to .glb once (the STEP import would dominate every run).
+#   WARMUP: bench --warmup (default auto).
 set -euo pipefail
-B=${1:?cad2sg binary}; OUT=${2:?output dir}; FRAMES=${3:-40}; TABLES=${4:-"t41 t52 t62"}
+B=${1:?cad2sg binary}; OUT=${2:?output dir}; FRAMES=${3:-40}; TABLES=${4:-"t41 t52 t62"}; WARMUP=${5:-auto}
 mkdir -p "$OUT"; cd "$OUT"
-gen() { [ -f "$1.step" ] || "$B" samples "$1" --scale 1 -o "$1.step" --no-progress; }
+gen() {
+  [ -f "$1.glb" ] && return
+  [ -f "$1.step" ] || "$B" samples "$1" --scale 1 -o "$1.step" --no-progress
+  "$B" convert "$1.step" -o "$1.glb" > /dev/null
+}
 run() {  # name file path size culls...
   local name=$1 file=$2 path=$3 size=$4; shift 4
   local args=()
   for c in "$@"; do args+=(--cull "$c"); done
   uptime > "$name.uptime"
-  "$B" bench "$file" --up z --path "$path" --frames "$FRAMES" --size "$size" --warmup auto \
-    --compare-to none "${args[@]}" --json "$name.json" | tee "$name.txt"
+  "$B" bench "$file" --path "$path" --frames "$FRAMES" --size "$size" --warmup "$WARMUP" \
+    ${COMPARE:+--compare-to none} "${args[@]}" --json "$name.json" | tee "$name.txt"
 }
 for t in $TABLES; do
   case $t in
     t41)  # Table 4.1: f1, everything in view (orbit), the chapter-4 tests
       gen f1
-      run t41_f1 f1.step orbit 1140x755 vfc vfc,stencil vfc,oqany vfc,oq oracle ;;
+      run t41_f1 f1.glb orbit 1140x755 vfc vfc,stencil vfc,zread vfc,oqany vfc,oq vfc,oracle ;;
     t52)  # Tables 5.2-5.5 at 1140x755: no OC, oq, +om, +sdb, +om+sdb, +tc, +tc:aggressive
       for s in picker f1 city; do
         gen $s
         p=orbit; [ $s = city ] && p=walk
-        run t52_$s $s.step $p 1140x755 vfc vfc,oq vfc,oqany vfc,stencil vfc,oracle
+        run t52_$s $s.glb $p 1140x755 vfc vfc,oq vfc,odt vfc,oracle
       done ;;
     t62)  # Table 6.2 at 800x600: vfc / synchronous oq / odt
       for s in boombox f1 picker bigcity; do
         gen $s
         p=orbit; [ $s = bigcity ] && p=walk
-        run t62_$s $s.step $p 800x600 vfc vfc,oq vfc,odt vfc,odt,oqany vfc,oracle
+        run t62_$s $s.glb $p 800x600 vfc vfc,oq vfc,odt vfc,odt,oqany vfc,oracle
       done ;;
   esac
 done

@@ -79,8 +79,10 @@ void Frame::flush() {
         stats_->parts_drawn += pending_.size();
     }
     stats_->draw_ms += ms_since(t0);
-    for (uint32_t p : pending_)
+    for (uint32_t p : pending_) {
+        if (test_) test_->on_drawn(*this, p);
         for (QueryAvoidance* a : avoid_) a->on_drawn(*this, p);
+    }
     pending_.clear();
 }
 
@@ -554,7 +556,7 @@ FrameStats FrameRunner::run(const FrameContext& f) {
     }
     for (auto& a : avoid_) a->end_frame(fr);
     const double total = ms_since(t0);
-    st.cull_ms = std::max(0.0, total - st.draw_ms - st.query_wait_ms);
+    st.cull_ms = std::max(0.0, total - st.draw_ms - st.query_wait_ms - st.oracle_ms);
     st.nodes_visited = fr.counters_.nodes_visited;
     st.culled = fr.counters_.culled;
     fr.stats_ = nullptr;

@@ -4,6 +4,8 @@ namespace cad2sg::render {
 
 void add_occlusion_techniques(std::vector<Technique>& t) {
     add_oracle_technique(t);
+    add_odt_technique(t);
+    add_zread_technique(t);
 }
 
 }  // namespace cad2sg::render

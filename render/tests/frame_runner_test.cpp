@@ -32,6 +32,10 @@ TEST(CullSpec, AcceptsValidCombinationsAndRejectsInvalidOnes) {
     EXPECT_NO_THROW(validate_cull_spec("vfc,stencil"));
     EXPECT_NO_THROW(validate_cull_spec("vfc,oracle"));
     EXPECT_NO_THROW(validate_cull_spec("vfc,f2b"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,zread"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,odt"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,odt,oqany"));
+    EXPECT_THROW(validate_cull_spec("odt,oracle"), UsageError);   // two traversals
     EXPECT_NO_THROW(validate_cull_spec("vfc", false));
     EXPECT_THROW(validate_cull_spec("vfc,oq", false), UsageError);       // needs GL
     EXPECT_THROW(validate_cull_spec("oq,oqany"), UsageError);            // two tests
@@ -198,7 +202,8 @@ TEST_F(RunnerGl, ConservativeTechniquesArePixelIdenticalToNoCulling) {
     const Scene parts = test_scene(300);
     const Scene city = make_city_scene(5);
     const std::vector<Camera> vp = random_views(parts, 48, 7), vc = random_views(city, 48, 11);
-    for (const char* spec : {"oq", "vfc,backface,oqany", "vfc,stencil", "vfc,f2b", "vfc,backface,oracle"}) {
+    for (const char* spec : {"oq", "vfc,backface,oqany", "vfc,stencil", "vfc,zread", "vfc,odt", "vfc,backface,odt,oqany",
+                             "vfc,f2b", "vfc,backface,oracle"}) {
         for (int which = 0; which < 2; ++which) {
             const Scene& s = which ? city : parts;
             const ExactnessReport r = compare_with_none(s, spec, which ? vc : vp, 80, 60);
@@ -223,6 +228,32 @@ TEST_F(RunnerGl, QueriesCullSomethingOnAnOccludedScene) {
     EXPECT_EQ(r.diff, 0);
     EXPECT_GT(r.occluded, 0u);
     EXPECT_LT(r.parts, r.parts_none);
+}
+
+// Listing 6.3: max_tests of a frame is 7/10 of the previous frame's batch count (at least 1),
+// starting at 3; the queries of every batch are counted.
+TEST_F(RunnerGl, OdtCarriesMaxTestsToTheNextFrame) {
+    const Scene city = make_city_scene(6);
+    const CameraPath walk = CameraPath::walk(city.world_bounds[0], {0, 1, 0});
+    SceneRenderer r(city);
+    Framebuffer fb(160, 120);
+    fb.bind();
+    FrameRunner odt(city, &r, "vfc,odt");
+    int64_t expect = 3;
+    uint64_t batches = 0, occluded = 0;
+    for (int i = 0; i < 8; ++i) {
+        FrameContext f = FrameContext::make(city, with_clip_planes(walk.frame(i, 8), city.world_bounds[0]), 160, 120);
+        f.frame = i;
+        const FrameStats st = odt.run(f);
+        EXPECT_EQ(st.max_tests, expect) << "frame " << i;
+        EXPECT_GE(st.batches, 1u);
+        EXPECT_EQ(st.queries, st.queries_visible + st.queries_occluded);
+        expect = std::max<int64_t>(1, (7 * int64_t(st.batches)) / 10);
+        batches += st.batches;
+        occluded += st.queries_occluded;
+    }
+    EXPECT_GT(occluded, 0u);
+    EXPECT_GT(batches, 8u);
 }
 
 // The inflation of inflate_query_box: for random parts (mirrored, thin, far from the origin,

@@ -71,6 +71,11 @@ public:
     }
     /// The answer; waits for it if needed (the wait is timed by Frame::test_visible).
     [[nodiscard]] virtual bool visible(Frame& fr, TestTicket t) = 0;
+    /// After-draw hook: `part` has just been drawn (the depth read-back invalidates tiles).
+    virtual void on_drawn(Frame& fr, uint32_t part) {
+        (void)fr;
+        (void)part;
+    }
 };
 
 /// Answers a box's visibility from cheaper state before a test is spent (thesis chapter 5).

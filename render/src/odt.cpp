@@ -1,0 +1,191 @@
+// The occlusion-driven traversal with multiple occlusion queries (thesis chapter 6,
+// Listings 6.1-6.3; DESIGN.md section 2).
+#include <algorithm>
+
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/occupancy_map.h"
+#include "cad2sg/render/renderer.h"
+#include "occlusion_techniques.h"
+
+namespace cad2sg::render {
+namespace {
+
+class OdtTraversal final : public Traversal {
+public:
+    std::string name() const override { return "odt"; }
+    void prepare(const Scene&) override { max_tests_ = kInitialMaxTests; }
+
+    void run(Frame& fr) override {
+        const Scene& s = fr.scene();
+        if (s.node_count() == 0) return;
+        const FrameContext& f = fr.context();
+        if (om_.width() != f.width || om_.height() != f.height) om_.resize(f.width, f.height);
+        om_.clear();
+        fr.stats().max_tests = max_tests_;
+        heap_.clear();
+        pending_.clear();
+        Entry root;
+        root.node = 0;
+        root.dist = fr.nearest_distance(0);
+        fr.root_states(root.state);
+        push_heap(root);
+
+        // Listing 6.1, stage 1: nodes whose screen box reaches a tile no drawn part has
+        // touched are visible without a query; the rest wait in the pending queue P.
+        while (!heap_.empty()) {
+            std::pop_heap(heap_.begin(), heap_.end(), farther);
+            Entry e = heap_.back();
+            heap_.pop_back();
+            if (!stage(fr, e)) continue;
+            const Verdict v = fr.avoid(e.node);
+            if (v == Verdict::Occluded) {
+                fr.report(e.node, false, false);
+                continue;
+            }
+            if (v == Verdict::Visible || om_.touches_unset(fr.screen_box(e.node))) {
+                if (v == Verdict::Unknown) fr.report(e.node, true, false);
+                expand(fr, e, /*to_heap=*/true);
+            } else {
+                pending_.push_back(e);
+            }
+        }
+
+        // Listings 6.2a/6.2b, stages 2 and 3: batches of queries whose screen boxes claim
+        // disjoint tiles of the (cleared) occupancy map; at most max_tests such batches.
+        int m = 0;
+        while (!pending_.empty() && m < max_tests_) {
+            fr.flush();  // the queries must see every part drawn so far
+            om_.clear();
+            sort_front_to_back(pending_);
+            traversal_.swap(pending_);  // T := P
+            pending_.clear();
+            batch_.clear();
+            direct_.clear();
+            for (Entry& e : traversal_) {
+                if (!stage(fr, e)) continue;
+                const Verdict v = fr.avoid(e.node);
+                if (v == Verdict::Occluded) {
+                    fr.report(e.node, false, false);
+                } else if (v == Verdict::Visible) {
+                    direct_.push_back(e);
+                } else if (om_.claim_if_free(fr.screen_box(e.node))) {
+                    batch_.push_back(e);
+                } else {
+                    pending_.push_back(e);
+                }
+            }
+            run_batch(fr);
+            ++m;
+        }
+        // Listing 6.3: what is left is queried by brute force, batch after batch.
+        while (!pending_.empty()) {
+            fr.flush();
+            sort_front_to_back(pending_);
+            traversal_.swap(pending_);
+            pending_.clear();
+            batch_.clear();
+            direct_.clear();
+            for (Entry& e : traversal_) {
+                if (!stage(fr, e)) continue;
+                const Verdict v = fr.avoid(e.node);
+                if (v == Verdict::Occluded)
+                    fr.report(e.node, false, false);
+                else if (v == Verdict::Visible)
+                    direct_.push_back(e);
+                else
+                    batch_.push_back(e);
+            }
+            run_batch(fr);
+            ++m;
+        }
+        fr.stats().batches += uint64_t(m);
+        // Temporal coherence of the batch count (thesis 6.4): max_tests = 7/10 m.
+        max_tests_ = std::max(1, (7 * m) / 10);
+    }
+
+    [[nodiscard]] int max_tests() const { return max_tests_; }
+
+private:
+    static constexpr int kInitialMaxTests = 3;
+    struct Entry {
+        double dist = 0.0;
+        uint32_t node = 0;
+        bool staged = false;  ///< the immediate stages ran; `state` holds the handed-down words
+        uint32_t state[CullPipeline::kMaxStages]{};
+    };
+    static bool farther(const Entry& a, const Entry& b) {
+        return a.dist != b.dist ? a.dist > b.dist : a.node > b.node;
+    }
+    static void sort_front_to_back(std::vector<Entry>& v) {
+        std::sort(v.begin(), v.end(), [](const Entry& a, const Entry& b) { return farther(b, a); });
+    }
+    void push_heap(const Entry& e) {
+        heap_.push_back(e);
+        std::push_heap(heap_.begin(), heap_.end(), farther);
+    }
+    /// Runs the immediate stages once per node (view-frustum culling of the listings).
+    static bool stage(Frame& fr, Entry& e) {
+        if (e.staged) return true;
+        uint32_t out[CullPipeline::kMaxStages];
+        if (!fr.cull_stages(e.node, e.state, out)) return false;
+        std::copy_n(out, CullPipeline::kMaxStages, e.state);
+        e.staged = true;
+        return true;
+    }
+    /// A visible node: a part is drawn (stage 1 also marks its tiles: transparent parts never
+    /// occlude, so they mark none); its children go to T (stage 1) or P (stage 3).
+    void expand(Frame& fr, const Entry& e, bool to_heap) {
+        const Scene& s = fr.scene();
+        if (s.kind[e.node] == NodeKind::Geometry && s.mesh[e.node] >= 0) {
+            fr.draw(e.node);
+            if (to_heap && !fr.is_transparent(e.node)) om_.set(fr.screen_box(e.node));
+        }
+        const uint32_t end = e.node + s.subtree_size[e.node];
+        for (uint32_t c = e.node + 1; c < end; c += s.subtree_size[c]) {
+            Entry ch;
+            ch.node = c;
+            ch.dist = fr.nearest_distance(c);
+            std::copy_n(e.state, CullPipeline::kMaxStages, ch.state);
+            if (to_heap)
+                push_heap(ch);
+            else
+                pending_.push_back(ch);
+        }
+    }
+    /// Issues the batch's queries at once, then reads them in order (stage 3).
+    void run_batch(Frame& fr) {
+        tickets_.clear();
+        for (const Entry& e : batch_) tickets_.push_back(fr.issue_test(e.node));
+        for (size_t k = 0; k < batch_.size(); ++k) {
+            const bool visible = fr.test_visible(tickets_[k]);
+            fr.report(batch_[k].node, visible, true);
+            if (visible) expand(fr, batch_[k], false);
+        }
+        for (const Entry& e : direct_) expand(fr, e, false);
+    }
+
+    int max_tests_ = kInitialMaxTests;
+    OccupancyMap om_;
+    std::vector<Entry> heap_, pending_, traversal_, batch_, direct_;
+    std::vector<TestTicket> tickets_;
+};
+
+}  // namespace
+
+void add_odt_technique(std::vector<Technique>& t) {
+    Technique o;
+    o.name = "odt";
+    o.kind = Technique::Kind::Traversal;
+    o.needs_gl = true;
+    o.needs_test = true;
+    o.help = "occlusion-driven traversal, multiple queries batched by the occupancy map (thesis 6, "
+             "Listings 6.1-6.3; test oq:0 unless oqany/oq:N is given)";
+    o.make_traversal = [](const std::string& arg, const TechniqueEnv&) -> std::unique_ptr<Traversal> {
+        if (!arg.empty()) throw UsageError("--cull: 'odt' takes no ':' argument");
+        return std::make_unique<OdtTraversal>();
+    };
+    t.push_back(std::move(o));
+}
+
+}  // namespace cad2sg::render
