@@ -10,3 +10,5 @@ foreach(m samples render)
   endif()
 endforeach()
 cad2sg_target_defaults(cad2sg)
+# `cad2sg study` runs scripts/study_plots.py of the source tree (override: $CAD2SG_STUDY_PLOTS).
+target_compile_definitions(cad2sg PRIVATE CAD2SG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -19,6 +19,8 @@ PACKAGES=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
+  # `cad2sg study`: the plots (scripts/study_plots.py) and the report's headless-browser test
+  python3-matplotlib chromium
   clang libclang-rt-14-dev
   # stock baselines for the benchmarks
   occt-draw libocct-draw-dev assimp-utils libassimp-dev
