@@ -21,6 +21,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev python3
   # packaging (CPack DEB: dpkg-shlibdeps derives Depends) and the Python module
   dpkg-dev pybind11-dev python3-dev
+  # `cad2sg study`: the plots (scripts/study_plots.py) and the report's headless-browser test
+  python3-matplotlib chromium
   clang libclang-rt-14-dev clang-format
   # stock baselines for the benchmarks
   occt-draw libocct-draw-dev assimp-utils libassimp-dev
