@@ -62,7 +62,7 @@ void Scene::update_world() {
     }
 }
 
-void Scene::update_subtree(uint32_t root) {
+void Scene::refit_subtree(uint32_t root) {
     const uint32_t end = root + subtree_size[root];
     for (uint32_t i = root; i < end; ++i) {
         world[i] = parent[i] < 0 ? local[i] : world[static_cast<size_t>(parent[i])] * local[i];
@@ -73,16 +73,22 @@ void Scene::update_subtree(uint32_t root) {
         world_bounds[p].extend(world_bounds[i]);
         local_bounds[p].extend(local_bounds[i].transformed(local[i]));
     }
-    // Refit the ancestors from their direct children (the subtree's box may have shrunk).
-    for (int32_t a = parent[root]; a >= 0; a = parent[static_cast<size_t>(a)]) {
-        const auto ua = static_cast<uint32_t>(a);
-        compute_node_bounds(ua);
-        const uint32_t aend = ua + subtree_size[ua];
-        for (uint32_t c = ua + 1; c < aend; c += subtree_size[c]) {
-            world_bounds[ua].extend(world_bounds[c]);
-            local_bounds[ua].extend(local_bounds[c].transformed(local[c]));
-        }
+}
+
+void Scene::refit_from_children(uint32_t a) {
+    compute_node_bounds(a);
+    const uint32_t end = a + subtree_size[a];
+    for (uint32_t c = a + 1; c < end; c += subtree_size[c]) {
+        world_bounds[a].extend(world_bounds[c]);
+        local_bounds[a].extend(local_bounds[c].transformed(local[c]));
     }
+}
+
+void Scene::update_subtree(uint32_t root) {
+    refit_subtree(root);
+    // Refit the ancestors from their direct children (the subtree's box may have shrunk).
+    for (int32_t a = parent[root]; a >= 0; a = parent[static_cast<size_t>(a)])
+        refit_from_children(static_cast<uint32_t>(a));
 }
 
 std::vector<uint32_t> Scene::depths() const {

@@ -76,6 +76,12 @@ public:
     /// After `local[i]` changed: recomputes the world matrices and bounds of i's subtree
     /// and refits the bounds of i's ancestors. Cost O(subtree + depth · siblings).
     void update_subtree(uint32_t i);
+    /// Recomputes the world matrices and the local and world bounds of i's subtree from
+    /// `local` (i's parent's world matrix must be current); i's ancestors are not touched.
+    void refit_subtree(uint32_t i);
+    /// Recomputes node i's local and world bounds from its own mesh and its direct children's
+    /// bounds (which must be current). O(children of i).
+    void refit_from_children(uint32_t i);
 
     /// Depth of every node (root = 0).
     [[nodiscard]] std::vector<uint32_t> depths() const;
