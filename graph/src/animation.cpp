@@ -99,8 +99,8 @@ std::vector<std::string> Animation::validate(const Scene& s) const {
 }
 
 void Animation::apply(double t, DirtyPathUpdater& updater) const {
-    const double d = duration();
     if (tracks.empty()) return;
+    const double d = period();
     if (d > 0.0 && std::isfinite(t)) {
         t = std::fmod(t, d);
         if (t < 0.0) t += d;

@@ -41,14 +41,19 @@ struct Animation {
     std::vector<NodeTrack> tracks;
     /// Frames per second of the source when it was sampled at fixed steps (0 = keyframed).
     double fps = 0.0;
+    /// The time after which the animation repeats; 0 = duration(). A sampled animation of N
+    /// frames repeats after N / fps (its last frame is followed by its first).
+    double loop_period = 0.0;
 
     /// The last key time over all tracks (0 for an empty animation).
     [[nodiscard]] double duration() const;
+    /// loop_period if set, else duration().
+    [[nodiscard]] double period() const { return loop_period > 0.0 ? loop_period : duration(); }
     [[nodiscard]] bool empty() const { return tracks.empty(); }
     /// Checks node ids against `s`, times increasing and finite, values finite, key and value
     /// counts equal; returns one line per problem (empty = valid).
     [[nodiscard]] std::vector<std::string> validate(const Scene& s) const;
-    /// Sets every track's local matrix at time `t` (seconds; wrapped into [0, duration]).
+    /// Sets every track's local matrix at time `t` (seconds; wrapped into [0, period)).
     void apply(double t, DirtyPathUpdater& updater) const;
 };
 
