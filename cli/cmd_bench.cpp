@@ -6,7 +6,9 @@
 
 #include <charconv>
 #include <iostream>
+#include <optional>
 
+#include "cad2sg/importers/animation_json.h"
 #include "cad2sg/importers/importer.h"
 #include "cad2sg/render/bench.h"
 #include "cad2sg/render/cull.h"
@@ -73,6 +75,9 @@ struct BenchArgs {
     bool no_face_culling = false;
     bool per_frame = false;
     std::string save_path;
+    std::string animation;
+    bool no_animation = false;
+    double animation_fps = 0.0;
     ImportOptions opt;
 };
 
@@ -127,9 +132,21 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
         nlohmann::json pj = nlohmann::json::parse(path.to_json());
         write_json(a.save_path, pj);
     }
+    // A moving scene: an explicit --animation, else the samples' side file beside the input.
+    std::optional<Animation> anim;
+    std::string anim_file = a.animation;
+    if (anim_file.empty() && !a.no_animation && !a.file.starts_with("synthetic:"))
+        anim_file = sibling_animation_file(a.file).string();
+    if (!anim_file.empty()) {
+        anim = load_animation_json(anim_file, s);
+        if (a.json_out != "-")
+            spdlog::info("playing {} ({} tracks, {:.2f} s loop{})", anim_file, anim->tracks.size(), anim->period(),
+                         a.animation.empty() ? "; --no-animation for the static scene" : "");
+    }
+    bo.animation_fps = a.animation_fps;
     render::BenchResult r;
     try {
-        r = render::run_bench(s, path, bo);
+        r = anim ? render::run_bench(s, path, bo, *anim) : render::run_bench(s, path, bo);
     } catch (const render::RenderError& e) {
         spdlog::error("{}", e.what());
         return 4;
@@ -145,6 +162,8 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
     j["size"] = {bo.width, bo.height};
     j["gl"] = r.gl_description;
     j["scene"] = stats_json(st);
+    if (anim)
+        j["animation"] = {{"file", anim_file}, {"tracks", anim->tracks.size()}, {"loop_s", anim->period()}};
     j["runs"] = nlohmann::json::array();
     for (const auto& run : r.runs) {
         nlohmann::json rj;
@@ -163,6 +182,11 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
         }
         if (!r.runs.empty() && run.wall_ms.median > 0)
             rj["speedup_over_first"] = r.runs.front().wall_ms.median / run.wall_ms.median;
+        {
+            std::vector<double> upd;
+            for (const auto& f : run.frames) upd.push_back(double(f.nodes_updated));
+            rj["nodes_updated"] = summary_json(render::summarize(upd));
+        }
         rj["parts"] = summary_json(run.parts);
         rj["triangles"] = summary_json(run.triangles);
         rj["queries"] = summary_json(run.queries);
@@ -189,6 +213,7 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
             o["cull_ms"] = f.cull_ms;
             o["draw_ms"] = f.draw_ms;
             o["nodes_visited"] = f.nodes_visited;
+            o["nodes_updated"] = f.nodes_updated;
             nlohmann::json culled;
             for (size_t k = 0; k < run.stages.size(); ++k) culled[run.stages[k]] = f.culled[k];
             o["culled"] = culled.is_null() ? nlohmann::json::object() : culled;
@@ -225,11 +250,11 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
                bo.render ? ", " + r.gl_description : " (no rendering)");
     if (a.per_frame) {
         for (const auto& run : r.runs) {
-            fmt::print("\n{}\n{:>5} {:>9} {:>8} {:>9} {:>8} {:>11} {:>7} {:>8}\n", run.cull, "frame", "frame_ms",
-                       "cull_ms", "visited", "parts", "triangles", "draws", "diff_px");
+            fmt::print("\n{}\n{:>5} {:>9} {:>8} {:>9} {:>8} {:>8} {:>11} {:>7} {:>8}\n", run.cull, "frame", "frame_ms",
+                       "cull_ms", "visited", "updated", "parts", "triangles", "draws", "diff_px");
             for (const auto& f : run.frames)
-                fmt::print("{:>5} {:>9.3f} {:>8.4f} {:>9} {:>8} {:>11} {:>7} {:>8}\n", f.frame, f.wall_ms, f.cull_ms,
-                           f.nodes_visited, f.parts_drawn, f.triangles, f.draw_calls,
+                fmt::print("{:>5} {:>9.3f} {:>8.4f} {:>9} {:>8} {:>8} {:>11} {:>7} {:>8}\n", f.frame, f.wall_ms, f.cull_ms,
+                           f.nodes_visited, f.nodes_updated, f.parts_drawn, f.triangles, f.draw_calls,
                            f.diff_pixels >= 0 ? fmt::format("{}", f.diff_pixels) : "-");
         }
         fmt::print("\n");
@@ -255,6 +280,16 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
     fmt::print("frame_ms = median over the frames (p5-p95), x1st = the first configuration's median / this one's; "
                "configurations {} frame by frame after {} warm-up rounds\n",
                bo.interleave ? "interleaved" : "run one after the other (--sequential)", r.warmup_rounds);
+    if (anim && !r.runs.empty()) {
+        uint64_t mx = 0, sum = 0;
+        for (const auto& f : r.runs.front().frames) {
+            mx = std::max(mx, f.nodes_updated);
+            sum += f.nodes_updated;
+        }
+        fmt::print("animation: {} of {} nodes updated per frame (mean {:.0f}, max {}): the moved subtrees and their "
+                   "ancestors only\n", r.runs.front().frames.empty() ? 0 : sum / r.runs.front().frames.size(),
+                   st.nodes, double(sum) / double(std::max<size_t>(1, r.runs.front().frames.size())), mx);
+    }
     if (bo.compare_to_none)
         fmt::print("diff_px = max/mean pixels differing from --cull none (drawn in its own framebuffer), not counting "
                    "exact depth ties\n");
@@ -297,6 +332,13 @@ const bool registered = register_command(
         cmd.add_flag("--no-face-culling", a->no_face_culling, "Draw back faces of single-sided materials too");
         cmd.add_flag("--per-frame", a->per_frame, "Print one table row per frame");
         cmd.add_option("--save-path", a->save_path, "Write the camera path's keyframes as JSON");
+        cmd.add_option("--animation", a->animation,
+                       "Play a node animation (.anim.json as `samples f1anim` writes); default: FILE's "
+                       "sibling <stem>.anim.json when it exists");
+        cmd.add_flag("--no-animation", a->no_animation, "Render the static scene even if an animation is beside it");
+        cmd.add_option("--animation-fps", a->animation_fps,
+                       "Animation frames per second: path frame i shows time i / fps (default: the animation's)")
+            ->check(CLI::Range(0.001, 1000.0));
         add_import_options(cmd, a->opt);
         return [a, &cmd] { return run_bench_cmd(*a, cmd); };
     });

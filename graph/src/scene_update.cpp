@@ -25,15 +25,17 @@ void DirtyPathUpdater::set_local(uint32_t i, const glm::dmat4& local) {
 
 UpdateCounts DirtyPathUpdater::update() {
     UpdateCounts c;
+    roots_.clear();
+    ancestors_.clear();
     if (dirty_.empty()) return c;
     // 1. Dirty subtrees in pre-order; a root inside the last recomputed range is covered.
     std::sort(dirty_.begin(), dirty_.end());
     uint32_t covered_end = 0;
-    ancestors_.clear();
     for (const uint32_t r : dirty_) {
         is_dirty_[r] = 0;
         if (r < covered_end) continue;
         s_.refit_subtree(r);
+        roots_.push_back(r);
         covered_end = r + s_.subtree_size[r];
         c.subtree_nodes += s_.subtree_size[r];
         // Ancestors, each listed once: stop at the first one already listed (its own

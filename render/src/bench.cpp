@@ -44,7 +44,11 @@ struct Config {
 
 }  // namespace
 
-BenchResult run_bench(const Scene& s, const CameraPath& path, const BenchOptions& opt) {
+namespace {
+
+/// `moving` is `s` itself when `anim` is given (then null otherwise).
+BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, const CameraPath& path,
+                       const BenchOptions& opt) {
     BenchResult res;
     res.width = opt.width;
     res.height = opt.height;
@@ -91,9 +95,29 @@ BenchResult run_bench(const Scene& s, const CameraPath& path, const BenchOptions
         c.run.frames.reserve(size_t(opt.frames));
         cfgs.push_back(std::move(c));
     }
-    const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];
     std::unique_ptr<FrameRunner> reference;
     if (ref_fb) reference = std::make_unique<FrameRunner>(s, renderer.get(), "none", opt.gl_face_culling);
+
+    // A moving scene: pose(fi) samples the animation for path frame fi and updates only what
+    // moved; every runner's world caches follow. Static scenes skip it (0 nodes updated).
+    std::unique_ptr<DirtyPathUpdater> updater;
+    if (moving && anim) {
+        if (const auto problems = anim->validate(s); !problems.empty()) throw UsageError(problems.front());
+        updater = std::make_unique<DirtyPathUpdater>(*moving);
+    }
+    const double anim_fps = opt.animation_fps > 0.0 ? opt.animation_fps : (anim && anim->fps > 0.0 ? anim->fps : 30.0);
+    uint64_t nodes_updated = 0;
+    auto pose = [&](int fi) {
+        nodes_updated = 0;
+        if (!updater) return;
+        anim->apply(double(fi) / anim_fps, *updater);
+        nodes_updated = updater->update().total();
+        const auto& roots = updater->last_roots();
+        if (roots.empty()) return;
+        const auto& anc = updater->last_ancestors();
+        for (Config& c : cfgs) c.runner->scene_moved(roots, anc);
+        if (reference) reference->scene_moved(roots, anc);
+    };
 
     // Renders frame `fi` with configuration `c`; returns its stats (wall time to glFinish,
     // less the oracle's id pass, which is timed apart).
@@ -101,11 +125,14 @@ BenchResult run_bench(const Scene& s, const CameraPath& path, const BenchOptions
         if (c.fb) c.fb->bind();
         const auto t0 = Clock::now();
         FrameStats st = c.runner->run(fc);
+        st.nodes_updated = nodes_updated;
         if (renderer) gl_finish();
         st.wall_ms = std::max(1e-6, ms(Clock::now() - t0) - st.oracle_ms);
         return st;
     };
     auto frame_context = [&](int fi) {
+        pose(fi);
+        const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];  // moves with the scene
         const Camera cam = with_clip_planes(path.frame(fi, opt.frames), bounds);
         FrameContext fc = FrameContext::make(s, cam, opt.width, opt.height);
         fc.frame = fi;
@@ -251,6 +278,16 @@ BenchResult run_bench(const Scene& s, const CameraPath& path, const BenchOptions
         res.runs.push_back(std::move(run));
     }
     return res;
+}
+
+}  // namespace
+
+BenchResult run_bench(const Scene& s, const CameraPath& path, const BenchOptions& opt) {
+    return bench_impl(s, nullptr, nullptr, path, opt);
+}
+
+BenchResult run_bench(Scene& s, const CameraPath& path, const BenchOptions& opt, const Animation& anim) {
+    return bench_impl(s, &s, &anim, path, opt);
 }
 
 }  // namespace cad2sg::render

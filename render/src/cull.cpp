@@ -54,6 +54,10 @@ void CullPipeline::prepare(const Scene& s) {
     for (auto& st : stages_) st->prepare(s);
 }
 
+void CullPipeline::scene_moved(const Scene& s, std::span<const uint32_t> roots) {
+    for (auto& st : stages_) st->scene_moved(s, roots);
+}
+
 void CullPipeline::begin_frame(const FrameContext& f, uint32_t* root_states, CullCounters& counters) {
     counters.culled.assign(stages_.size(), 0);
     counters.nodes_visited = 0;
@@ -172,6 +176,11 @@ public:
             cones_.push_back(mesh_cones[m]);
             eye_from_world_.push_back(glm::inverse(s.world[i]));
         }
+    }
+    void scene_moved(const Scene& s, std::span<const uint32_t> roots) override {
+        for (const uint32_t r : roots)
+            for (uint32_t i = r, end = r + s.subtree_size[r]; i < end; ++i)
+                if (slot_[i] >= 0) eye_from_world_[size_t(slot_[i])] = glm::inverse(s.world[i]);
     }
     bool visit(const FrameContext& f, uint32_t i, uint32_t, uint32_t& out) override {
         out = 0;

@@ -488,12 +488,7 @@ FrameRunner::FrameRunner(const Scene& s, SceneRenderer* renderer, const std::str
     const size_t n = s.node_count();
     origin_spread_.assign(n, 0.0);
     for (size_t k = n; k-- > 0;) {
-        if (s.kind[k] == NodeKind::Geometry && !s.world_bounds[k].empty()) {
-            const glm::dvec3 t(s.world[k][3]);
-            const Aabb& b = s.world_bounds[k];
-            const glm::dvec3 out = glm::max(glm::max(b.min - t, t - b.max), glm::dvec3(0.0));
-            origin_spread_[k] = std::max(origin_spread_[k], std::max({out.x, out.y, out.z}));
-        }
+        origin_spread_[k] = std::max(origin_spread_[k], own_origin_spread(uint32_t(k)));
         if (s.parent[k] >= 0)
             origin_spread_[size_t(s.parent[k])] = std::max(origin_spread_[size_t(s.parent[k])], origin_spread_[k]);
     }
@@ -508,6 +503,39 @@ FrameRunner::FrameRunner(const Scene& s, SceneRenderer* renderer, const std::str
 }
 
 FrameRunner::~FrameRunner() = default;
+
+double FrameRunner::own_origin_spread(uint32_t k) const {
+    const Scene& s = scene_;
+    if (s.kind[k] != NodeKind::Geometry || s.world_bounds[k].empty()) return 0.0;
+    const glm::dvec3 t(s.world[k][3]);
+    const Aabb& b = s.world_bounds[k];
+    const glm::dvec3 out = glm::max(glm::max(b.min - t, t - b.max), glm::dvec3(0.0));
+    return std::max({out.x, out.y, out.z});
+}
+
+void FrameRunner::scene_moved(std::span<const uint32_t> roots, std::span<const uint32_t> ancestors) {
+    const Scene& s = scene_;
+    // Moved subtrees from scratch (a spread may shrink), children folded into parents.
+    for (const uint32_t r : roots) {
+        const uint32_t end = r + s.subtree_size[r];
+        for (uint32_t k = r; k < end; ++k) origin_spread_[k] = 0.0;
+        for (uint32_t k = end; k-- > r;) {
+            origin_spread_[k] = std::max(origin_spread_[k], own_origin_spread(k));
+            if (k > r) {
+                double& p = origin_spread_[size_t(s.parent[k])];
+                p = std::max(p, origin_spread_[k]);
+            }
+        }
+    }
+    // Ancestors children first (descending ids), each from its own part and its children.
+    for (const uint32_t a : ancestors) {
+        double v = own_origin_spread(a);
+        for (uint32_t c = a + 1, end = a + s.subtree_size[a]; c < end; c += s.subtree_size[c])
+            v = std::max(v, origin_spread_[c]);
+        origin_spread_[a] = v;
+    }
+    pipeline_.scene_moved(s, roots);
+}
 
 std::vector<std::string> FrameRunner::avoidance_names() const {
     std::vector<std::string> r;

@@ -111,7 +111,6 @@ struct SceneRenderer::Impl {
     GLuint program = 0, count_program = 0, vao = 0, vbo = 0, ibo = 0;
     GLuint box_program = 0, box_vao = 0, box_vbo = 0, box_ibo = 0, id_program = 0;
     std::vector<MeshRange> ranges;
-    std::vector<uint8_t> mirrored;  // per node: negative determinant
     std::vector<uint8_t> transparent_part;  // per node: has a transparent primitive
     std::vector<Draw> draws;
     std::vector<Draw> deferred;  // transparent draws of this frame, drawn by end_frame
@@ -271,11 +270,9 @@ struct SceneRenderer::Impl {
         glVertexArrayAttribBinding(vao, 1, 0);
         if (glGetError() != GL_NO_ERROR) throw RenderError("uploading meshes failed (out of GPU memory?)");
 
-        mirrored.assign(scene.node_count(), 0);
         transparent_part.assign(scene.node_count(), 0);
         counted_stamp.assign(scene.node_count(), 0);
         for (size_t i = 0; i < scene.node_count(); ++i) {
-            mirrored[i] = glm::determinant(glm::dmat3(scene.world[i])) < 0.0;
             if (scene.mesh[i] < 0) continue;
             for (const Primitive& p : scene.meshes[scene.mesh[i]].primitives)
                 if (p.index_count > 0 && material_of(uint32_t(i), p).opacity < 0.999f) transparent_part[i] = 1;
@@ -358,7 +355,8 @@ struct SceneRenderer::Impl {
                     const glm::mat3 nm = glm::mat3(glm::transpose(glm::inverse(glm::dmat3(mv))));
                     glUniformMatrix3fv(2, 1, GL_FALSE, glm::value_ptr(nm));
                 }
-                const int front = mirrored[d.node] ? 1 : 0;
+                // From the current world matrix (a moving scene may mirror a node).
+                const int front = glm::determinant(glm::dmat3(s.world[d.node])) < 0.0 ? 1 : 0;
                 if (front != front_state) {
                     glFrontFace(front ? GL_CW : GL_CCW);
                     front_state = front;

@@ -44,12 +44,19 @@ public:
     /// recomputed. Nothing marked: returns zeros and touches nothing.
     UpdateCounts update();
 
+    /// The roots of the subtrees the last update() recomputed (ascending, none inside
+    /// another) and the ancestors it refitted (descending ids: children before parents).
+    /// Caches of world data (inverse matrices, spreads) refresh exactly these.
+    [[nodiscard]] const std::vector<uint32_t>& last_roots() const { return roots_; }
+    [[nodiscard]] const std::vector<uint32_t>& last_ancestors() const { return ancestors_; }
+
 private:
     Scene& s_;
     std::vector<uint32_t> dirty_;      ///< marked roots, in marking order (may repeat)
     std::vector<uint8_t> is_dirty_;    ///< per node, to drop repeats
     std::vector<uint8_t> is_marked_;   ///< per node: ancestor already listed this frame
-    std::vector<uint32_t> ancestors_;  ///< scratch
+    std::vector<uint32_t> roots_;      ///< of the last update
+    std::vector<uint32_t> ancestors_;  ///< of the last update
 };
 
 }  // namespace cad2sg

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cad2sg/graph/animation.h"
 #include "cad2sg/graph/scene.h"
 #include "cad2sg/render/camera_path.h"
 #include "cad2sg/render/frame_stats.h"
@@ -41,6 +42,9 @@ struct BenchOptions {
     bool render = true;             ///< false: cull only (no context), for traversal timing
     /// false: run the configurations one after the other (the old behaviour).
     bool interleave = true;
+    /// Frames per second at which an animation is played (frame i shows time i / fps);
+    /// 0 = the animation's own rate (30 when it has none).
+    double animation_fps = 0.0;
     /// Called after every timed round with (rounds done, rounds in all); may be empty.
     std::function<void(int, int)> progress;
 };
@@ -73,5 +77,11 @@ struct BenchResult {
 /// Throws RenderError (context), UsageError (bad cull spec, frames out of range),
 /// OutputError (images).
 [[nodiscard]] BenchResult run_bench(const Scene& s, const CameraPath& path, const BenchOptions& opt);
+/// A moving scene: before path frame i is rendered (by every configuration; warm-up frames
+/// too), `anim` is sampled at time i / fps and only what moved is recomputed
+/// (DirtyPathUpdater; FrameStats::nodes_updated counts it); every runner's and stage's world
+/// caches follow. `s` is left at the pose of the last frame rendered.
+[[nodiscard]] BenchResult run_bench(Scene& s, const CameraPath& path, const BenchOptions& opt,
+                                    const Animation& anim);
 
 }  // namespace cad2sg::render

@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -60,6 +61,13 @@ public:
     /// again when the scene changes.
     virtual void prepare(const Scene& s) { (void)s; }
     virtual void begin_frame(const FrameContext& f) { (void)f; }
+    /// Nodes moved (a moving scene): the subtrees of `roots` have new world matrices and
+    /// bounds. A stage that caches world data per node refreshes it there. Called between
+    /// frames; never on a static scene.
+    virtual void scene_moved(const Scene& s, std::span<const uint32_t> roots) {
+        (void)s;
+        (void)roots;
+    }
     /// The state word the root node inherits.
     [[nodiscard]] virtual uint32_t root_state() const { return 0; }
     /// Visits node `i`, whose parent handed down `inherited`. Returns false to cull the
@@ -89,6 +97,8 @@ public:
     [[nodiscard]] bool conservative() const;
 
     void prepare(const Scene& s);
+    /// Forwards CullStage::scene_moved to every stage.
+    void scene_moved(const Scene& s, std::span<const uint32_t> roots);
     /// For traversals that visit nodes in their own order (frame_runner.h): calls every
     /// stage's begin_frame, sets `counters` up, and writes the root's state words (size()).
     void begin_frame(const FrameContext& f, uint32_t* root_states, CullCounters& counters);

@@ -241,10 +241,19 @@ public:
     /// traversal, flush, end frame; no glFinish). Returns the frame's statistics (times are
     /// CPU times; the caller adds the wall time including glFinish).
     FrameStats run(const FrameContext& f);
+    /// Nodes moved between frames (a moving scene): `roots` are the subtrees whose world data
+    /// were recomputed, `ancestors` the nodes refitted above them (DirtyPathUpdater's
+    /// last_roots / last_ancestors). Refreshes every cache of world data (query-box inflation,
+    /// the immediate stages' per-node matrices). Costs the moved subtrees and their ancestors'
+    /// children only; a static scene never calls it.
+    void scene_moved(std::span<const uint32_t> roots, std::span<const uint32_t> ancestors);
     /// The parts drawn by the last run, in drawing order.
     [[nodiscard]] const std::vector<uint32_t>& drawn() const { return frame_.drawn(); }
 
 private:
+    /// Distance of geometry node k's world origin outside its own world box (max norm).
+    [[nodiscard]] double own_origin_spread(uint32_t k) const;
+
     const Scene& scene_;
     SceneRenderer* renderer_;
     std::string name_;

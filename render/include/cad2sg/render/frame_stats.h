@@ -12,6 +12,9 @@ struct FrameStats {
     double cull_ms = 0.0;     ///< CPU time in traversal + culling
     double draw_ms = 0.0;     ///< CPU time issuing the draws (before glFinish)
     uint64_t nodes_visited = 0;
+    /// Nodes whose world matrix or bounds were recomputed before this frame (a moving scene:
+    /// the moved subtrees plus their ancestors; 0 on a static scene).
+    uint64_t nodes_updated = 0;
     std::vector<uint64_t> culled;  ///< subtrees culled, per stage (the pipeline's order)
     uint64_t parts_drawn = 0;
     uint64_t triangles = 0;
