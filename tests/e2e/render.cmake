@@ -29,4 +29,8 @@ set(_as1 ${CAD2SG_CORPUS_DIR}/step/as1-oc-214-mat.stp)
 if(EXISTS ${_as1})
   cad2sg_render_test(bench_step_as1 bench $<TARGET_FILE:cad2sg> ${_as1} ${_render_out}/as1
                      --path orbit --frames 6 --size 160x120 --cull none --cull vfc,backface --up z)
+  # The occlusion techniques on a real assembly (conservative: 0 differing pixels).
+  cad2sg_render_test(bench_step_as1_occlusion bench $<TARGET_FILE:cad2sg> ${_as1} ${_render_out}/as1_occlusion
+                     --path zoom --frames 6 --size 160x120 --cull vfc,oq --cull vfc,odt --cull vfc,zread
+                     --cull vfc,stencil --cull oracle --up z)
 endif()

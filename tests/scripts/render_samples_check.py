@@ -7,6 +7,9 @@ render_samples_check.py bench CAD2SG FILE OUTDIR PATH FRAMES SIZE
     bench with --cull none, vfc, vfc,backface and --compare-to none: both conservative
     pipelines differ from no culling in 0 pixels on every frame; something is drawn
 render_samples_check.py depth CAD2SG FILE OUTDIR MIN_DEPTH
+render_samples_check.py occlusion CAD2SG FILE OUTDIR PATH FRAMES SIZE [yes|no]
+    the occlusion techniques are pixel-identical to --cull none and miss nothing the oracle
+    sees (yes: some box must be found occluded)
     `cad2sg depth` reports a depth complexity above MIN_DEPTH, a consistent JSON report, and
     --views 0 is a usage error (exit 64)
 """
@@ -63,6 +66,43 @@ def cmd_bench(cad2sg, inp, out, path, frames, size):
     print(so)
 
 
+OCCLUSION_CULLS = ["vfc,oq", "vfc,backface,oqany", "vfc,stencil", "vfc,zread", "vfc,odt", "vfc,oracle"]
+
+
+def cmd_occlusion(cad2sg, inp, out, path, frames, size, need_occlusion="yes"):
+    """Every conservative occlusion technique is pixel-identical to --cull none (tie pixels
+    apart) and misses no part the oracle calls visible, along a path; with need_occlusion
+    "yes", some test answered occluded."""
+    up = "z"
+    os.makedirs(out, exist_ok=True)
+    rep = os.path.join(out, f"occlusion_{path}.json")
+    args = [cad2sg, "bench", inp, "--up", up, "--path", path, "--frames", frames, "--size", size, "--warmup", "0",
+            "--compare-to", "none", "--json", rep]
+    for c in OCCLUSION_CULLS:
+        args += ["--cull", c]
+    code, so, se = run(args)
+    if code != 0:
+        fail(f"bench exited {code}: {se}{so}")
+    with open(rep) as f:
+        j = json.load(f)
+    occluded = 0
+    for r in j["runs"]:
+        if not r["conservative"]:
+            fail(f"{r['cull']} should be conservative")
+        d = r.get("diff_pixels")
+        if d is None or d["max"] != 0:
+            fail(f"{r['cull']} differs from --cull none: {d}")
+        o = r.get("oracle")
+        if o is None or o["max_missed"] != 0:
+            fail(f"{r['cull']} missed parts the oracle calls visible: {o}")
+        if len(r["per_frame"]) != int(frames):
+            fail(f"{r['cull']}: {len(r['per_frame'])} frames, expected {frames}")
+        occluded += r["queries_occluded"]["mean"]
+    if need_occlusion == "yes" and occluded <= 0:
+        fail("no occlusion test ever answered occluded")
+    print(so)
+
+
 def cmd_depth(cad2sg, inp, out, min_depth):
     os.makedirs(out, exist_ok=True)
     rep = os.path.join(out, "depth.json")
@@ -99,6 +139,8 @@ def main():
         cmd_bench(*a[1:])
     elif len(a) == 5 and a[0] == "depth":
         cmd_depth(*a[1:])
+    elif len(a) in (7, 8) and a[0] == "occlusion":
+        cmd_occlusion(*a[1:])
     else:
         print(__doc__)
         sys.exit(2)
