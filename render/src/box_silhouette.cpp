@@ -48,6 +48,32 @@ bool BoxSilhouette::overlaps(double x0, double y0, double x1, double y1) const {
     return true;
 }
 
+bool BoxSilhouette::band_extent(double y0, double y1, double& xmin, double& xmax) const {
+    if (hull_n < 3 || y1 < lo.y || y0 > hi.y) return false;
+    xmin = INFINITY;
+    xmax = -INFINITY;
+    for (int i = 0; i < hull_n; ++i) {
+        const glm::dvec2& p = hull[i];
+        const glm::dvec2& q = hull[(i + 1) % hull_n];
+        // The part of edge p -> q inside the band: parameters [ta, tb] of p + t (q - p).
+        double ta = 0.0, tb = 1.0;
+        const double dy = q.y - p.y;
+        if (dy == 0.0) {
+            if (p.y < y0 || p.y > y1) continue;
+        } else {
+            double t0 = (y0 - p.y) / dy, t1 = (y1 - p.y) / dy;
+            if (t0 > t1) std::swap(t0, t1);
+            ta = std::max(ta, t0);
+            tb = std::min(tb, t1);
+            if (ta > tb) continue;
+        }
+        const double xa = p.x + ta * (q.x - p.x), xb = p.x + tb * (q.x - p.x);
+        xmin = std::min({xmin, xa, xb});
+        xmax = std::max({xmax, xa, xb});
+    }
+    return xmin <= xmax;
+}
+
 bool BoxSilhouette::contains(double x0, double y0, double x1, double y1) const {
     if (hull_n < 3) return false;
     for (int i = 0; i < hull_n; ++i) {

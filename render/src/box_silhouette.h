@@ -45,6 +45,10 @@ struct BoxSilhouette {
     /// True when the rectangle [x0,x1] x [y0,y1] and the hull intersect (touching counts):
     /// separating-axis test on the hull's edge normals and the rectangle's axes.
     [[nodiscard]] bool overlaps(double x0, double y0, double x1, double y1) const;
+    /// The x extent [xmin, xmax] of the hull's part inside the band y0 <= y <= y1; false when
+    /// the band misses the hull. A rectangle [x0,x1] x [y0,y1] overlaps the hull exactly when
+    /// [x0,x1] overlaps [xmin, xmax] (the hull is convex).
+    [[nodiscard]] bool band_extent(double y0, double y1, double& xmin, double& xmax) const;
     /// True when the rectangle lies in the hull's interior (all four corners strictly inside).
     [[nodiscard]] bool contains(double x0, double y0, double x1, double y1) const;
     /// A lower bound of the front depth anywhere in the rectangle's part of the silhouette.

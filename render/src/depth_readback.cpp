@@ -65,9 +65,13 @@ DepthReadback::Result DepthReadback::test(const Aabb& box, const glm::dmat4& cli
     res.visible = false;
     for (int y = y0; y <= y1; ++y) {
         const double cy = y + 0.5;
-        for (int x = x0; x <= x1; ++x) {
+        // Pixels whose centre square [c - m, c + m]^2 overlaps the hull: one span per row.
+        double xmin, xmax;
+        if (!s.band_extent(cy - m, cy + m, xmin, xmax)) continue;
+        const int xa = std::max(x0, int(std::clamp(std::ceil(xmin - m - 0.5), -1.0, W)));
+        const int xb = std::min(x1, int(std::clamp(std::floor(xmax + m - 0.5), -1.0, W)));
+        for (int x = xa; x <= xb; ++x) {
             const double cx = x + 0.5;
-            if (!s.overlaps(cx - m, cy - m, cx + m, cy + m)) continue;
             const double lb = s.lower_bound(cx - m, cy - m, cx + m, cy + m);
             ++res.pixels_tested;
             // Hidden when lb >= D + margin; a front beyond the far plane (clipped by GL) is
