@@ -50,6 +50,14 @@ using study::fmt_ratio;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+/// A number of a row, NaN for null (a ratio whose reference was not measured yet).
+double num(const json& j) { return j.is_number() ? j.get<double>() : NAN; }
+/// row[f] / ref[f], or null when the reference row is missing or zero (--report-only).
+json ratio_of(const json& row, const json& ref, const char* f) {
+    if (!ref.is_object() || !ref.contains(f) || !(num(ref[f]) > 0)) return nullptr;
+    return num(row[f]) / num(ref[f]);
+}
+
 /// Options every study kind has.
 struct CommonArgs {
     std::string out;
@@ -65,6 +73,7 @@ struct CommonArgs {
     std::string json_out;
     std::string plots_script;
     int stop_after = -1;  // tests: stop after measuring N units, as an interrupted run would
+    bool report_only = false;
     int width = 0, height = 0;
 };
 
@@ -82,6 +91,9 @@ void add_common(CLI::App& c, CommonArgs& a) {
                "Discard a study with other arguments found in DIR (without it that is an error; a "
                "rerun with the same arguments continues where it stopped)");
     c.add_flag("--no-plots", a.no_plots, "Do not run the plot script");
+    c.add_flag("--report-only", a.report_only,
+               "Measure nothing: write results and report from the cells stored in DIR so far (a partial "
+               "study's report; rows list the repeats done)");
     c.add_option("--plots-script", a.plots_script,
                  "Plot script (default: scripts/study_plots.py of the source tree, or $CAD2SG_STUDY_PLOTS)");
     c.add_option("--json", a.json_out, "Also write results.json's content to FILE (\"-\" = stdout, alone)");
@@ -411,7 +423,7 @@ int run_structure(StructureArgs& a) {
                 for (const auto& p : c.paths)
                     for (int r = 0; r < c.repeat; ++r)
                         pending = pending || !store.has(unit_key("structure", {sc.label, st, cu, p}, r));
-        if (!pending) continue;
+        if (!pending || c.report_only) continue;
         const auto ti = Clock::now();
         Scene base = load_scene(sc, c.out, default_import());
         spdlog::info("study: {}: {} nodes, {:.1f} s to load", sc.label, base.node_count(), seconds_since(ti));
@@ -483,7 +495,10 @@ int run_structure(StructureArgs& a) {
             for (const auto& cu : a.culls)
                 for (const auto& p : c.paths) {
                     std::vector<json> units;
-                    for (int r = 0; r < c.repeat; ++r) units.push_back(store.load(unit_key("structure", {sc.label, st, cu, p}, r)));
+                    for (int r = 0; r < c.repeat; ++r)
+                        if (json u = store.load(unit_key("structure", {sc.label, st, cu, p}, r)); !u.is_null())
+                            units.push_back(std::move(u));
+                    if (units.empty()) continue;  // --report-only on a partial study
                     if (gl.empty()) gl = units[0].value("gl", "");
                     json row{{"scene", sc.label}, {"structure", st}, {"cull", cu}, {"path", p}};
                     for (const char* f : {"nodes", "parts", "inner_nodes", "depth", "inner_volume_ratio"}) row[f] = units[0][f];
@@ -502,14 +517,13 @@ int run_structure(StructureArgs& a) {
                     if (st == "original") original[sc.label + "|" + cu + "|" + p] = row;
                     t.rows.push_back(row);
                 }
-    auto ratio = [](double x, double y) { return y > 0 ? json(x / y) : json(nullptr); };
     for (auto& row : t.rows) {
-        const json& o = original[row["scene"].get<std::string>() + "|" + row["cull"].get<std::string>() + "|" +
-                                 row["path"].get<std::string>()];
-        row["fps_ratio"] = ratio(row["fps"], o["fps"]);
-        row["frame_ms_ratio"] = ratio(row["frame_ms_median"], o["frame_ms_median"]);
-        row["cull_ms_ratio"] = ratio(row["cull_ms_median"], o["cull_ms_median"]);
-        row["nodes_visited_ratio"] = ratio(row["nodes_visited"], o["nodes_visited"]);
+        const json o = original[row["scene"].get<std::string>() + "|" + row["cull"].get<std::string>() + "|" +
+                                row["path"].get<std::string>()];
+        row["fps_ratio"] = ratio_of(row, o, "fps");
+        row["frame_ms_ratio"] = ratio_of(row, o, "frame_ms_median");
+        row["cull_ms_ratio"] = ratio_of(row, o, "cull_ms_median");
+        row["nodes_visited_ratio"] = ratio_of(row, o, "nodes_visited");
     }
 
     // ---- report: the answer first ------------------------------------------------------------
@@ -537,7 +551,7 @@ int run_structure(StructureArgs& a) {
                     const std::string sn = row["structure"];
                     if ((sn.starts_with("octree") || sn == "bvh") && (!deep || row["depth"] > (*deep)["depth"])) deep = &row;
                 }
-                if (!best) continue;
+                if (!best || !orig) continue;
                 const double spread = (*best)["frame_ms_spread"].get<double>();
                 const double vs_orig = (*best)["fps"].get<double>() / (*orig)["fps"].get<double>();
                 const double vs_worst = (*best)["fps"].get<double>() / (*worst)["fps"].get<double>();
@@ -707,7 +721,7 @@ int run_culling(CullingArgs& a) {
         for (const auto& cu : a.culls)
             for (const auto& p : c.paths)
                 for (int r = 0; r < c.repeat; ++r) pending = pending || !store.has(unit_key("culling", {sc.label, cu, p}, r));
-        if (!pending) continue;
+        if (!pending || c.report_only) continue;
         Scene base = load_scene(sc, c.out, default_import());
         const Scene s = structure.kind == StructureKind::Original ? std::move(base) : restructure(std::move(base), structure);
         const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];
@@ -758,7 +772,10 @@ int run_culling(CullingArgs& a) {
         for (const auto& cu : a.culls)
             for (const auto& p : c.paths) {
                 std::vector<json> units;
-                for (int r = 0; r < c.repeat; ++r) units.push_back(store.load(unit_key("culling", {sc.label, cu, p}, r)));
+                for (int r = 0; r < c.repeat; ++r)
+                    if (json u = store.load(unit_key("culling", {sc.label, cu, p}, r)); !u.is_null())
+                        units.push_back(std::move(u));
+                if (units.empty()) continue;
                 if (gl.empty()) gl = units[0].value("gl", "");
                 json row{{"scene", sc.label}, {"cull", cu}, {"path", p}, {"conservative", units[0]["conservative"]}};
                 timing_columns(row, units);
@@ -791,9 +808,9 @@ int run_culling(CullingArgs& a) {
         for (size_t i = 0; i < std::min(mine.size(), rp.size()); ++i) beyond.push_back(std::max(0.0, rp[i] - mine[i]));
         row["parts_culled_beyond_ref"] = study::mean(beyond);
         row.erase("_parts");
-        const json& o = refrow[k];
-        row["frame_ms_ratio_to_ref"] = row["frame_ms_median"].get<double>() / o["frame_ms_median"].get<double>();
-        row["fps_ratio_to_ref"] = row["fps"].get<double>() / o["fps"].get<double>();
+        const json o = refrow[k];
+        row["frame_ms_ratio_to_ref"] = ratio_of(row, o, "frame_ms_median");
+        row["fps_ratio_to_ref"] = ratio_of(row, o, "fps");
     }
 
     const json meta = meta_json(c, gl);
@@ -809,21 +826,22 @@ int run_culling(CullingArgs& a) {
         const bool cons = row["conservative"].get<bool>();
         if (cons && row["diff_pixels_max"].get<double>() > 0) conservative_ok = false;
         tab.push_back({row["scene"], "`" + row["cull"].get<std::string>() + "`", row["path"], cons ? "yes" : "no",
-                       fmt_num(row["fps"]), fmt_ratio(row["fps_ratio_to_ref"]),
+                       fmt_num(row["fps"]), fmt_ratio(num(row["fps_ratio_to_ref"])),
                        fmt_num(row["frame_ms_spread"].get<double>() * 100, 2) + "%",
                        fmt_num(row["diff_pixels_max"], 6), fmt_num(row["diff_pixels_mean"]),
                        fmt_num(100.0 * row["diff_fraction_mean"].get<double>(), 2) + "%",
                        fmt_num(row["parts_culled_beyond_ref"]), fmt_num(row["parts_drawn"], 6)});
         console.push_back({fmt::format("{:<16} {:<26} {:>9.2f} {:>9} {:>12.1f} {:>10.1f}", row["scene"].get<std::string>(),
                                        row["cull"].get<std::string>(), row["fps"].get<double>(),
-                                       fmt_ratio(row["fps_ratio_to_ref"]), row["diff_pixels_mean"].get<double>(),
+                                       fmt_ratio(num(row["fps_ratio_to_ref"])), row["diff_pixels_mean"].get<double>(),
                                        row["parts_culled_beyond_ref"].get<double>())});
     }
     // Per scene: the fastest aggressive mode whose mean error stays under 0.1% of the pixels.
     for (const auto& sc : scenes)
         for (const auto& p : c.paths) {
             const json* best = nullptr;
-            const json& o = refrow[sc.label + "|" + p];
+            const json o = refrow[sc.label + "|" + p];
+            if (!o.is_object()) continue;  // --report-only before the reference was measured
             for (const auto& row : t.rows)
                 if (row["scene"] == sc.label && row["path"] == p && !row["conservative"].get<bool>() &&
                     row["diff_fraction_mean"].get<double>() < 1e-3 && (!best || row["fps"] > (*best)["fps"]))
@@ -833,7 +851,7 @@ int run_culling(CullingArgs& a) {
                                      "{} fps, {} of `{}` (run-to-run spread {:.0f}%), {:.1f} differing pixels per "
                                      "frame on average, {:.1f} parts per frame culled beyond `{}`.",
                                      sc.label, p, (*best)["cull"].get<std::string>(), fmt_num((*best)["fps"]),
-                                     fmt_ratio((*best)["fps_ratio_to_ref"]), ref,
+                                     fmt_ratio(num((*best)["fps_ratio_to_ref"])), ref,
                                      100 * std::max((*best)["frame_ms_spread"].get<double>(), o["frame_ms_spread"].get<double>()),
                                      (*best)["diff_pixels_mean"].get<double>(),
                                      (*best)["parts_culled_beyond_ref"].get<double>(), ref));
@@ -886,8 +904,10 @@ int run_tessellation(TessArgs& a) {
     if (c.paths.size() != 1) throw UsageError("study tessellation renders one camera path (--path)");
     const bool any_given = !a.relative.empty() || !a.absolute.empty();
     if (!any_given) {
+        // Relative only by default: an absolute deflection means something else in every file
+        // (0.5 mm on as1_motor.step gives 158k triangles and 91 s of meshing, 9x the time of
+        // relative 0.0003), so absolute sweeps are asked for with --absolute.
         a.relative = c.quick ? std::vector<double>{0.01, 0.001} : std::vector<double>{0.01, 0.003, 0.001, 0.0003};
-        if (!c.quick) a.absolute = {0.5, 0.05};
     }
     if (a.angular.empty()) a.angular = {20.0};
     if (a.algos.empty()) a.algos = {"delabella", "watson"};
@@ -931,7 +951,7 @@ int run_tessellation(TessArgs& a) {
             for (const auto& m : a.algos)
                 for (const auto& d : defl) {
                     const std::string key = unit_key("tess", {labels[fi], m, d.label()}, r);
-                    if (store.has(key)) continue;
+                    if (c.report_only || store.has(key)) continue;
                     if (!ur.may_measure()) return stopped(c, ur.measured);
                     ImportOptions o;
                     o.linear_deflection = d.linear;
@@ -1011,7 +1031,11 @@ int run_tessellation(TessArgs& a) {
         for (const auto& m : a.algos)
             for (const auto& d : defl) {
                 std::vector<json> units;
-                for (int r = 0; r < c.repeat; ++r) units.push_back(store.load(unit_key("tess", {labels[fi], m, d.label()}, r)));
+                for (int r = 0; r < c.repeat; ++r)
+                    if (json u = store.load(unit_key("tess", {labels[fi], m, d.label()}, r)); !u.is_null())
+                        units.push_back(std::move(u));
+                // The deterministic figures are in repeat 0's record.
+                if (units.empty() || units[0]["repeat"] != 0) continue;
                 const json& u0 = units[0];
                 if (gl.empty()) gl = u0.value("gl", "");
                 json row{{"file", labels[fi]},      {"mesher", m},           {"deflection", d.label()},
@@ -1167,8 +1191,8 @@ const bool registered = register_command(
                        "Relative linear deflections (comma list; default 0.01,0.003,0.001,0.0003)")
             ->delimiter(',');
         te->add_option("--absolute", ta->absolute,
-                       "Absolute linear deflections in the file's units (comma list; default 0.5,0.05 when no "
-                       "--relative is given)")
+                       "Absolute linear deflections in the file's units (comma list; none by default: what a "
+                       "value costs depends on the file's size)")
             ->delimiter(',');
         te->add_option("--angular", ta->angular, "Angular deflections in degrees (comma list; default 20)")->delimiter(',');
         te->add_option("--mesh-algo", ta->algos, "Meshers (comma list; default delabella,watson)")->delimiter(',');
