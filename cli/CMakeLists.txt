@@ -25,6 +25,3 @@ if(CAD2SG_BUILD_TESTS)
   target_compile_definitions(cad2sg_test_hooks PRIVATE CAD2SG_TEST_HOOKS=1)
   cad2sg_target_defaults(cad2sg_test_hooks)
 endif()
-
-# `cad2sg study` runs scripts/study_plots.py of the source tree (override: $CAD2SG_STUDY_PLOTS).
-target_compile_definitions(cad2sg_cli_core PRIVATE CAD2SG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -16,12 +16,9 @@
 #include <sstream>
 
 #include "cad2sg/graph/atomic_file.h"
+#include "cad2sg/graph/data_dir.h"
 #include "cad2sg/graph/errors.h"
 #include "study.h"
-
-#ifndef CAD2SG_SOURCE_DIR
-#define CAD2SG_SOURCE_DIR "."
-#endif
 
 namespace cad2sg::cli::study {
 namespace fs = std::filesystem;
@@ -268,7 +265,8 @@ bool make_plots(const fs::path& dir, const std::string& script_override) {
     std::string script = script_override;
     if (script.empty())
         if (const char* e = std::getenv("CAD2SG_STUDY_PLOTS")) script = e;
-    if (script.empty()) script = std::string(CAD2SG_SOURCE_DIR) + "/scripts/study_plots.py";
+    // The installed (or build-tree mirrored) copy, found relative to the binary (data_dir.h).
+    if (script.empty()) script = (data_dir() / "scripts" / "study_plots.py").string();
     std::error_code ec;
     fs::remove(dir / "plots" / "plots.json", ec);
     const std::string how = fmt::format(

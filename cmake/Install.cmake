@@ -25,6 +25,8 @@ set(CAD2SG_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/cad2sg CACHE STRING
 # Run-time data (the bundled sample; other areas add theirs with cad2sg_install_data, see
 # cmake/Cad2sgHelpers.cmake): installed to share/cad2sg and mirrored at <build>/share/cad2sg.
 cad2sg_install_data(${PROJECT_SOURCE_DIR}/samples/data/gearbox.step samples)
+# `cad2sg study`'s plots (cli/study_report.cpp runs it with python3-matplotlib).
+cad2sg_install_data(${PROJECT_SOURCE_DIR}/scripts/study_plots.py scripts)
 
 # The module libraries and the project-internal targets they link (cad2sg_occt,
 # cad2sg_gltf_draco, ...), collected from the link graph so that a helper target another
