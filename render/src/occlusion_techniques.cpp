@@ -4,6 +4,7 @@ namespace cad2sg::render {
 
 void add_occlusion_techniques(std::vector<Technique>& t) {
     add_oracle_technique(t);
+    add_cpu_avoidance_techniques(t);
 }
 
 }  // namespace cad2sg::render

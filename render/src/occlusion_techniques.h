@@ -14,6 +14,8 @@ void add_occlusion_techniques(std::vector<Technique>& t);
 void add_oracle_technique(std::vector<Technique>& t);
 void add_odt_technique(std::vector<Technique>& t);
 void add_zread_technique(std::vector<Technique>& t);
+/// om, sdb, tc (cpu_avoidance.cpp).
+void add_cpu_avoidance_techniques(std::vector<Technique>& t);
 
 /// The parts that pass the immediate stages, in pre-order (iterative).
 void collect_candidates(Frame& fr, std::vector<uint32_t>& out);

@@ -198,7 +198,8 @@ TEST_F(RunnerGl, ConservativeTechniquesArePixelIdenticalToNoCulling) {
     const Scene parts = test_scene(300);
     const Scene city = make_city_scene(5);
     const std::vector<Camera> vp = random_views(parts, 48, 7), vc = random_views(city, 48, 11);
-    for (const char* spec : {"oq", "vfc,backface,oqany", "vfc,stencil", "vfc,f2b", "vfc,backface,oracle"}) {
+    for (const char* spec : {"oq", "vfc,backface,oqany", "vfc,stencil", "vfc,f2b", "vfc,backface,oracle",
+                             "vfc,oq,om,sdb", "vfc,backface,oqany,tc,sdb:4"}) {
         for (int which = 0; which < 2; ++which) {
             const Scene& s = which ? city : parts;
             const ExactnessReport r = compare_with_none(s, spec, which ? vc : vp, 80, 60);
@@ -334,6 +335,32 @@ TEST_F(RunnerGl, AggressiveQueryThresholdStaysUnderItsBound) {
                 (unsigned long long)(n * r.occluded));
     EXPECT_LE(uint64_t(r.diff), uint64_t(n) * r.occluded);
     EXPECT_GT(r.occluded, 0u);
+}
+
+// tc:aggressive (thesis 5.4) may drop parts that became visible during their two assumed-occluded
+// frames; the occupancy-map pre-test keeps large boxes in front. Measured on this walk through
+// the synthetic city at 128 x 96: 42 % fewer queries than tc, 13,188 pixels differ over 24
+// views (4.3 % of the pixels, 30 visible parts missed): far from the thesis's "small reduction
+// in image quality", because the map's bits are set from drawn parts' rectangles, which cover
+// much more than the parts. Pinned under 8 % of the pixels (the stated bound), and tc on the
+// same path pixel-identical.
+TEST_F(RunnerGl, AggressiveTemporalCoherenceStaysUnderItsBound) {
+    const Scene city = make_city_scene(5);
+    const CameraPath walk = CameraPath::walk(city.world_bounds[0], {0, 1, 0});
+    std::vector<Camera> cams;
+    const int n = 24;
+    for (int i = 0; i < n; ++i) cams.push_back(with_clip_planes(walk.frame(i, 4 * n), city.world_bounds[0]));
+    const ExactnessReport conservative = compare_with_none(city, "vfc,oq,tc", cams, 128, 96);
+    const ExactnessReport aggressive = compare_with_none(city, "vfc,oq,tc:aggressive", cams, 128, 96);
+    std::printf("tc: %llu queries, %lld px differ; tc:aggressive: %llu queries, %lld px differ over %d views, "
+                "%llu visible parts missed\n",
+                (unsigned long long)conservative.queries, (long long)conservative.diff,
+                (unsigned long long)aggressive.queries, (long long)aggressive.diff, aggressive.views,
+                (unsigned long long)aggressive.missed);
+    EXPECT_EQ(conservative.diff, 0);
+    EXPECT_LE(aggressive.queries, conservative.queries);
+    EXPECT_LT(aggressive.queries, conservative.queries);
+    EXPECT_LE(aggressive.diff, int64_t(0.08 * 128 * 96 * aggressive.views));
 }
 
 }  // namespace
