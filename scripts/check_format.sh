@@ -32,6 +32,11 @@ if [ "${1:-}" = "--fix" ]; then
   "$CLANG_FORMAT" -i --style=file "${files[@]}"
   exit 0
 fi
+# One clang-format for all files (fast); only on a difference, one per file to name them.
+if "$CLANG_FORMAT" --style=file --dry-run --Werror "${files[@]}" > /dev/null 2>&1; then
+  echo "check_format: ${#files[@]} files are formatted"
+  exit 0
+fi
 bad=()
 for f in "${files[@]}"; do
   if ! "$CLANG_FORMAT" --style=file --dry-run --Werror "$f" > /dev/null 2>&1; then bad+=("$f"); fi
