@@ -4,7 +4,7 @@
 # the table shows the median wall time of each, the ratio NEW/OLD (below 1: NEW faster) and
 # the range of the ratios of the single pairs. On a shared machine the pairs, taken back to
 # back, see the same load; their median ratio is the figure to read. Not a test.
-#   [REPEAT=N] bench/compare_builds_bench.sh OLD_CAD2SG NEW_CAD2SG
+#   [REPEAT=N] [ONLY=REGEX] bench/compare_builds_bench.sh OLD_CAD2SG NEW_CAD2SG
 set -euo pipefail
 OLD=${1:?usage: compare_builds_bench.sh OLD_CAD2SG NEW_CAD2SG}
 NEW=${2:?usage: compare_builds_bench.sh OLD_CAD2SG NEW_CAD2SG}
@@ -48,6 +48,7 @@ printf "| --- | ---: | ---: | ---: | --- |\n"
 bench_case() {
   local name=$1
   shift
+  [[ "$name" =~ ${ONLY:-.} ]] || return 0  # ONLY=REGEX: just the cases it names
   local olds=() news=()
   for k in $(seq 1 "$REPEAT"); do
     olds+=("$(run "$OLD" "$@")")
