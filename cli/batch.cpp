@@ -429,6 +429,7 @@ public:
             if (shard_of[e.index] == k - 1) mine_.push_back(&e);
         }
         shard_ = b.shard.empty() ? "" : fmt::format("{}/{}", k, n);
+        work_tag_ = n > 1 ? fmt::format("{}-of-{}", k, n) : std::string("all");
         fs::path jpath = b.journal;
         if (jpath.empty() && !out_dir.empty())
             jpath = fs::path(out_dir) / ".cad2sg-batch" /
@@ -448,12 +449,22 @@ public:
         const auto t0 = Clock::now();
         records_.assign(mine_.size(), json());
         resume();
-        const char* tmp_base = std::getenv("TMPDIR");
-        std::string t = (tmp_base && *tmp_base ? std::string(tmp_base) : std::string("/tmp")) +
-                        "/cad2sg-batch-XXXXXX";
-        if (!::mkdtemp(t.data()))
-            throw OutputError(t + ": cannot create the batch's temporary directory");
-        tmp_ = t;
+        // The workers' reports and logs: beside the journal (emptied at the start, so that a
+        // run killed with SIGKILL leaves them only until the next run), else in TMPDIR.
+        std::error_code ec;
+        if (!journal_path_.empty()) {
+            tmp_ = journal_path_.parent_path() / ("work-" + work_tag_);
+            fs::remove_all(tmp_, ec);
+            fs::create_directories(tmp_, ec);
+            if (ec) throw OutputError(tmp_.string() + ": cannot create the batch's work folder");
+        } else {
+            const char* tmp_base = std::getenv("TMPDIR");
+            std::string t = (tmp_base && *tmp_base ? std::string(tmp_base) : std::string("/tmp")) +
+                            "/cad2sg-batch-XXXXXX";
+            if (!::mkdtemp(t.data()))
+                throw OutputError(t + ": cannot create the batch's temporary directory");
+            tmp_ = t;
+        }
         start_ = Clock::now();
         exe_ = self_exe();
 
@@ -474,7 +485,6 @@ public:
         ::sigaction(SIGINT, &old_int, nullptr);
         ::sigaction(SIGTERM, &old_term, nullptr);
         ::sigaction(SIGPIPE, &old_pipe, nullptr);
-        std::error_code ec;
         fs::remove_all(tmp_, ec);
         clear_bar();
 
@@ -872,7 +882,8 @@ private:
         for (const auto& w : workers_)
             if (w.job >= 0) {
                 running = fs::path(mine_[static_cast<size_t>(w.job)]->input).filename().string() +
-                          " (" + w.stage + ")";
+                          " (" + w.stage +
+                          (w.fraction > 0 && w.fraction < 1 ? fmt::format(" {:.0f}%", 100 * w.fraction) : "") + ")";
                 break;
             }
         std::string line = fmt::format("[{}/{}] {} failed  {:.2f} files/s  ETA {}  {}", done_,
@@ -938,7 +949,7 @@ private:
     std::string json_path_, out_dir_;
     unsigned jobs_;
     std::vector<std::string> tokens_;
-    std::string options_hash_, shard_;
+    std::string options_hash_, shard_, work_tag_;
     std::vector<Entry> all_;
     std::vector<Entry*> mine_;
     std::vector<json> records_;
