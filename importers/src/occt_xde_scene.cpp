@@ -7,8 +7,8 @@
 //   stack (no recursion: deep files cannot overflow the C++ stack).
 // * Names: the instance (reference label) name, else the product (referred label) name, else
 //   "<kind> <label entry>". OpenCASCADE's generated "=>[0:1:1:2]" names are never used; raw
-//   CR/LF from wrapped STEP strings are cleaned. source_path = the label entries from the root
-//   joined with '/'.
+//   CR/LF from wrapped STEP strings are cleaned. source_path = the node's own label entry (the
+//   path from the root is the entries of its ancestors and its own, joined with '/').
 // * Skipped: invisible items (XCAFDoc_ColorTool::IsVisible false on the instance or its
 //   definition) -> notes["invisible_items"]; assemblies without components ->
 //   notes["empty_assemblies"]; parts whose shape gives no triangle -> kept as a Transform node
@@ -646,7 +646,6 @@ struct PendingNode {
 struct WalkItem {
     TDF_Label label;  ///< a reference (component) or a free top-level label
     int32_t parent;
-    std::string parent_path;
     std::optional<Quantity_ColorRGBA> inherited;
 };
 
@@ -841,7 +840,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
 
     std::vector<WalkItem> stack;
     for (int i = free_labels.Length(); i >= 1; --i)
-        stack.push_back({free_labels.Value(i), -1, {}, std::nullopt});
+        stack.push_back({free_labels.Value(i), -1, std::nullopt});
 
     while (!stack.empty()) {
         WalkItem item = std::move(stack.back());
@@ -860,8 +859,9 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
             continue;
         }
         const std::string entry = label_entry(ref.IsNull() ? def : ref);
-        const std::string path =
-            item.parent_path.empty() ? entry : item.parent_path + "/" + entry;
+        // The node's own entry: the whole path from the root on every node would make the
+        // output grow with the square of the assembly depth (issue 17).
+        const std::string& path = entry;
         std::string name = label_name(ref);
         // CAD systems that leave occurrences unnamed write the NAUO entity's own id
         // ("NAUO12"): the product name says more.
@@ -890,7 +890,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
             nodes.push_back(std::move(n));
             const auto self = static_cast<int32_t>(nodes.size() - 1);
             for (int i = comps.Length(); i >= 1; --i)
-                stack.push_back({comps.Value(i), self, path, color});
+                stack.push_back({comps.Value(i), self, color});
             continue;
         }
 

@@ -32,7 +32,9 @@
 #include "cad2sg/graph/errors.h"
 #include "occt_xde_scene.h"
 #include "registry.h"
+#include "large_stack.h"
 #include "step_part21.h"
+#include "step_reference_check.h"
 
 namespace cad2sg::detail {
 namespace {
@@ -170,6 +172,16 @@ public:
 
     [[nodiscard]] Scene read(const std::filesystem::path& path, const ImportOptions& opt,
                              ImportReport& report) const override {
+        // OpenCASCADE's transfer recurses per assembly level: on a stack that holds the
+        // deepest assembly step_reference_check.h accepts.
+        Scene scene;
+        run_with_stack(kStepReadStackBytes, [&] { scene = read_any_healing(path, opt, report); });
+        return scene;
+    }
+
+private:
+    [[nodiscard]] Scene read_any_healing(const std::filesystem::path& path,
+                                         const ImportOptions& opt, ImportReport& report) const {
         try {
             if (opt.shape_healing >= 0) return read_checked(path, opt, report, opt.shape_healing);
             // Auto: light healing (deferred, on all cores). Full healing, reading the file
@@ -199,7 +211,6 @@ public:
         }
     }
 
-private:
     [[nodiscard]] Scene read_checked(const std::filesystem::path& path, const ImportOptions& opt,
                                      ImportReport& report, int heal) const {
         const std::string file = path.string();
@@ -260,7 +271,8 @@ private:
             reader.SetGDTMode(false);
             reader.SetMatMode(false);
             reader.SetViewMode(false);
-            const Handle(Part21Library) part21 = new Part21Library(opt.step_parser != "occt");
+            const Handle(Part21Library) part21 =
+                new Part21Library(opt.step_parser != "occt", /*drop_unreferenced=*/true);
             reader.ChangeReader().WS()->SetLibrary(part21);
             IFSelect_ReturnStatus st = IFSelect_RetFail;
             const auto tp = Clock::now();
@@ -269,6 +281,9 @@ private:
                 report.stage_seconds["parse"] =
                     std::chrono::duration<double>(Clock::now() - tp).count();
                 if (!part21->refusal().empty()) throw InputError(file, part21->refusal());
+                if (part21->dropped() > 0)
+                    report.counts["step_unreferenced_points_skipped"] =
+                        static_cast<int64_t>(part21->dropped());
                 if (!part21->fallback_reason().empty() && opt.step_parser != "occt") {
                     spdlog::debug("{}: read by OpenCASCADE's STEP parser ({})", file,
                                   part21->fallback_reason());
@@ -289,6 +304,9 @@ private:
                                                    first.empty() ? "" : ": " + first));
             }
             STEPControl_Reader& base = reader.ChangeReader();
+            // Cycles, self references, missing required entities, depth: refused before
+            // the transfer walks them (it would crash).
+            check_step_references(base.StepModel(), base.WS()->Graph(), file);
             TColStd_SequenceOfAsciiString lu, au, su;
             try {
                 base.FileUnits(lu, au, su);

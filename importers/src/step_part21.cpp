@@ -1,5 +1,7 @@
 #include "step_part21.h"
 
+#include "step_reference_check.h"
+
 #include <Interface_Check.hxx>
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
@@ -10,6 +12,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <strings.h>
 #include <fstream>
@@ -137,6 +140,10 @@ public:
     }
 
     [[noreturn]] void decline(std::string what) const { throw Decline{p_, std::move(what)}; }
+
+    /// Gives back the arena from `text` (a token text this scanner kept) on: the texts of
+    /// a dropped record.
+    void rewind_arena(const char* text) { out_ = const_cast<char*>(text); }
 
 private:
     [[noreturn]] void refuse_scope() const { throw Decline{p_, kScopeRefusal, true}; }
@@ -321,12 +328,32 @@ class RecordBuilder {
 public:
     explicit RecordBuilder(Part21Records& out) : out_(out) {}
 
+    /// Drop the simple CARTESIAN_POINT and DIRECTION records whose entity number is not in
+    /// `referenced` (a bitmap; see referenced_entities), giving their arena space back to
+    /// `scan`: nothing can reach them, and in bulk they are most of a file's memory.
+    void drop_unreferenced(const std::vector<uint64_t>* referenced, Scanner* scan) {
+        referenced_ = referenced;
+        scan_ = scan;
+    }
+
     void record_ident(const char* ident) {
         push(ident, nullptr);
         ya_rec_ = true;
+        if (referenced_) {
+            mark_ = {out_.records.size(), out_.params.size(), ident};
+            droppable_ = false;
+        }
     }
     void record_type(const char* type) {
-        if (!ya_rec_) push(kComplexPart, nullptr);
+        if (!ya_rec_) {
+            push(kComplexPart, nullptr);
+            droppable_ = false;
+        } else if (referenced_ && (std::strcmp(type, "CARTESIAN_POINT") == 0 ||
+                                   std::strcmp(type, "DIRECTION") == 0)) {
+            const uint64_t id = std::strtoull(stack_[depth_ - 1].ident + 1, nullptr, 10);
+            const size_t word = static_cast<size_t>(id >> 6);
+            droppable_ = word >= referenced_->size() || !(((*referenced_)[word] >> (id & 63)) & 1);
+        }
         stack_[depth_ - 1].type = type;
         ya_rec_ = false;
         num_sub_ = 0;
@@ -354,6 +381,13 @@ public:
         out_.params.insert(out_.params.end(), top.args.begin(), top.args.end());
         out_.records.push_back(r);
         sub_arg_ = top.ident;
+        if (depth_ == 0 && droppable_) {  // the whole entity, sub-lists included
+            out_.records.resize(mark_.records);
+            out_.params.resize(mark_.params);
+            scan_->rewind_arena(mark_.ident);
+            ++out_.dropped_unreferenced;
+            droppable_ = false;
+        }
     }
     void final_of_head() { out_.header_records = static_cast<int>(out_.records.size()); }
 
@@ -392,7 +426,42 @@ private:
     const char* curr_type_ = kSubListType;
     const char* sub_arg_ = nullptr;
     std::vector<const char*> sub_names_;
+    const std::vector<uint64_t>* referenced_ = nullptr;
+    Scanner* scan_ = nullptr;
+    struct Mark {
+        size_t records = 0, params = 0;
+        const char* ident = nullptr;
+    } mark_;
+    bool droppable_ = false;  ///< the entity being built is to be dropped when complete
 };
+
+/// Bitmap of the entity numbers `text` refers to ("#12" not followed by '='), counting
+/// those in strings and comments too (a superset is safe); empty when the numbers are too
+/// sparse for a bitmap (over 64 per byte of text).
+std::vector<uint64_t> referenced_entities(const std::string& text) {
+    std::vector<uint64_t> bits;
+    const char* s = text.c_str();
+    const size_t n = text.size();
+    for (const char* p = static_cast<const char*>(std::memchr(s, '#', n)); p;
+         p = static_cast<const char*>(std::memchr(p + 1, '#', n - static_cast<size_t>(p + 1 - s)))) {
+        const char* d = p + 1;
+        uint64_t id = 0;
+        while (is_digit(static_cast<unsigned char>(*d)) && id < (uint64_t(1) << 58))
+            id = id * 10 + static_cast<uint64_t>(*d++ - '0');
+        if (d == p + 1) continue;
+        const char* k = d;
+        while (*k == ' ' || *k == '\t') ++k;
+        if (*k == '=') continue;  // a definition
+        const size_t word = static_cast<size_t>(id >> 6);
+        if (word >= bits.size()) {
+            if (word > n / 8 + 1024) return {};
+            bits.resize(std::max(word + 1, bits.size() * 2), 0);
+        }
+        bits[word] |= uint64_t(1) << (id & 63);
+    }
+    if (bits.empty()) bits.push_back(0);
+    return bits;
+}
 
 /// The grammar of StepFile/step.yacc without its error rules and scopes:
 ///   file   : STEP HEADER (TYPE list ';')* ENDSEC DATA bloc+ ENDSEC END-ISO
@@ -508,7 +577,7 @@ size_t line_of(const std::string& text, size_t at) {
 }  // namespace
 
 std::optional<Part21Records> parse_part21(const std::string& text, std::string& why,
-                                          bool* refused) {
+                                          bool* refused, bool drop_unreferenced) {
     why.clear();
     if (refused) *refused = false;
     if (text.find('\0') != std::string::npos) {
@@ -523,6 +592,11 @@ std::optional<Part21Records> parse_part21(const std::string& text, std::string& 
     Scanner scan(text.c_str(), text.size(), arena.get());
     out.texts.push_back(std::move(arena));
     RecordBuilder build(out);
+    std::vector<uint64_t> referenced;
+    if (drop_unreferenced) {
+        referenced = referenced_entities(text);
+        if (!referenced.empty()) build.drop_unreferenced(&referenced, &scan);
+    }
     Parser parser(scan, build);
     try {
         parser.file();
@@ -559,7 +633,8 @@ void load_part21(const Part21Records& records, const Handle(StepData_StepModel) 
     tool.Clear();
 }
 
-Part21Library::Part21Library(bool own_parser) : own_parser_(own_parser) {
+Part21Library::Part21Library(bool own_parser, bool drop_unreferenced)
+    : own_parser_(own_parser), drop_unreferenced_(drop_unreferenced) {
     SetDumpLabel(1);  // as STEPControl_Controller sets its own
 }
 
@@ -568,6 +643,7 @@ Standard_Integer Part21Library::ReadFile(const Standard_CString name,
                                          const Handle(Interface_Protocol) & protocol) const {
     fallback_.clear();
     refusal_.clear();
+    dropped_ = 0;
     const Handle(StepData_Protocol) step_protocol = Handle(StepData_Protocol)::DownCast(protocol);
     if (step_protocol.IsNull()) return 1;
     std::string text;
@@ -583,6 +659,12 @@ Standard_Integer Part21Library::ReadFile(const Standard_CString name,
         Message::SendFail() << name << ": " << refusal_;
         return 1;
     };
+    // Both parsers and OpenCASCADE's loading of sub-lists recurse per parenthesis level.
+    if (const Part21Nesting nest = part21_nesting(text, kMaxPart21Nesting);
+        nest.depth > kMaxPart21Nesting)
+        return refuse(fmt::format("line {}: parameters nested more than {} parentheses deep (the "
+                                  "limit of this reader)",
+                                  nest.line, kMaxParameterNesting));
     if (!own_parser_) {
         if (const size_t at = find_scope(text); at != std::string::npos)
             return refuse(fmt::format("line {}: {}", line_of(text, at), kScopeRefusal));
@@ -591,13 +673,14 @@ Standard_Integer Part21Library::ReadFile(const Standard_CString name,
     }
     std::string why;
     bool refused = false;
-    std::optional<Part21Records> records = parse_part21(text, why, &refused);
+    std::optional<Part21Records> records = parse_part21(text, why, &refused, drop_unreferenced_);
     if (refused) return refuse(why);
     if (!records) {
         fallback_ = why;
         return StepSelect_WorkLibrary::ReadFile(name, model, protocol);
     }
     std::string().swap(text);  // the records hold their own copies
+    dropped_ = records->dropped_unreferenced;
     Handle(StepData_StepModel) step_model = new StepData_StepModel;
     model = step_model;
     load_part21(*records, step_model, step_protocol);

@@ -43,14 +43,20 @@ struct Part21Records {
     std::vector<Record> records;
     std::vector<Param> params;
     int header_records = 0;                      ///< records before DATA
+    size_t dropped_unreferenced = 0;             ///< see parse_part21's drop_unreferenced
     std::vector<std::unique_ptr<char[]>> texts;  ///< token texts and sub-list names
 };
 
 /// The records of `text` (a whole Part 21 file), or nullopt when the text leaves the subset
 /// this parser reproduces; `why` then says where and what (line numbers from 1), and
 /// `*refused` whether OpenCASCADE's parser cannot take the text either (a scope: it aborts).
+/// With `drop_unreferenced`, CARTESIAN_POINT and DIRECTION entities that no "#n" in the text
+/// refers to are left out (nothing can reach them, no transfer takes them as a root; a file
+/// of millions of stray points then costs OpenCASCADE nothing): counted in
+/// Part21Records::dropped_unreferenced.
 [[nodiscard]] std::optional<Part21Records> parse_part21(const std::string& text, std::string& why,
-                                                        bool* refused = nullptr);
+                                                        bool* refused = nullptr,
+                                                        bool drop_unreferenced = false);
 
 /// Loads `records` into `model` as StepFile_Read does after its parse: StepData's reader data,
 /// header and entity recognition, parameter loading (unresolved references become checks).
@@ -63,7 +69,9 @@ void load_part21(const Part21Records& records, const Handle(StepData_StepModel) 
 /// aborts on. Set it on a reader's work session before ReadFile.
 class Part21Library : public StepSelect_WorkLibrary {
 public:
-    explicit Part21Library(bool own_parser = true);
+    /// `drop_unreferenced`: as parse_part21's (the model then differs from OpenCASCADE's by
+    /// those entities only).
+    explicit Part21Library(bool own_parser = true, bool drop_unreferenced = false);
     Standard_Integer ReadFile(const Standard_CString name, Handle(Interface_InterfaceModel) & model,
                               const Handle(Interface_Protocol) & protocol) const override;
 
@@ -71,9 +79,13 @@ public:
     [[nodiscard]] std::string fallback_reason() const { return fallback_; }
     /// Why the last ReadFile refused the file (empty: it did not).
     [[nodiscard]] std::string refusal() const { return refusal_; }
+    /// Entities the last ReadFile left out (drop_unreferenced).
+    [[nodiscard]] size_t dropped() const { return dropped_; }
 
 private:
     bool own_parser_;
+    bool drop_unreferenced_;
+    mutable size_t dropped_ = 0;
     mutable std::string fallback_;
     mutable std::string refusal_;
 };
