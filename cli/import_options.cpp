@@ -46,6 +46,9 @@ void add_import_options(CLI::App& cmd, ImportOptions& opt) {
     cmd.add_flag("--measure-deviation", opt.measure_deviation,
                  "STEP/IGES: measure the distance of the triangles from the B-rep surfaces "
                  "(centroid and edge midpoints of every triangle) and report max and RMS");
+    cmd.add_flag("--allow-external-files", opt.allow_external_files,
+                 "glTF buffers, OBJ mtllib: also read referenced files outside the input's "
+                 "folder (absolute paths, '..', symlinks out); refused by default");
 }
 
 void finish_import_options(ImportOptions& opt, const CLI::App& cmd) {

@@ -18,6 +18,8 @@ AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)
     std::error_code ec;
     if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
         throw OutputError(target_.string() + ": output directory does not exist");
+    if (std::filesystem::is_directory(target_, ec))
+        throw OutputError(target_.string() + ": cannot write output: it is a directory (name a file)");
 }
 
 AtomicFile::~AtomicFile() {
@@ -31,8 +33,9 @@ void AtomicFile::commit() {
     std::error_code ec;
     std::filesystem::rename(temp_, target_, ec);
     if (ec) {
+        const std::string why = ec.message();  // before remove() overwrites ec
         std::filesystem::remove(temp_, ec);
-        throw OutputError(target_.string() + ": cannot write output (" + ec.message() + ")");
+        throw OutputError(target_.string() + ": cannot write output (" + why + ")");
     }
     committed_ = true;
 }

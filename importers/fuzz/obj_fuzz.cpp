@@ -20,7 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     opt.threads = (c & 0x20) ? 2 : 1;
     opt.split_groups = (c & 0x40) != 0;
     // Every mtllib reads the input itself as MTL: the MTL parser is fuzzed too.
-    opt.load_mtl = [text](const std::string& name) -> std::optional<std::string> {
+    opt.load_mtl = [text](const std::string& name, std::string&) -> std::optional<std::string> {
         if (name.size() % 2) return std::nullopt;
         return std::string(text);
     };

@@ -39,6 +39,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include "cad2sg/graph/errors.h"
+#include "referenced_file.h"
 #include "registry.h"
 
 namespace cad2sg::detail {
@@ -114,7 +115,8 @@ std::string percent_decode(std::string_view s) {
 /// InputError naming the file and the JSON path of the problem.
 class GltfReader {
 public:
-    explicit GltfReader(const std::filesystem::path& path) : path_(path), file_(path.string()) {}
+    GltfReader(const std::filesystem::path& path, bool allow_external_files)
+        : path_(path), file_(path.string()), allow_external_(allow_external_files) {}
 
     Scene read() {
         load_container();
@@ -176,6 +178,7 @@ private:
         std::ifstream in(path_, std::ios::binary);
         if (!in) fail("cannot open file for reading");
         data_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+        data_bytes_ = data_.size();
         std::string json_text;
         if (data_.size() >= 4 && read_u32(data_, 0) == kGlbMagic) {
             if (data_.size() < 20) fail("truncated glb: " + std::to_string(data_.size()) + " bytes, no JSON chunk");
@@ -248,25 +251,30 @@ private:
                     fail(who + ": data URI is not base64");
                 auto bytes = base64_decode(std::string_view(uri).substr(comma + 1));
                 if (!bytes) fail(who + ": data URI holds invalid base64");
-                owned_.push_back(std::move(*bytes));
-                out.data = owned_.back().data();
+                owned_.emplace_back(bytes->begin(), bytes->end());
+                out.data = reinterpret_cast<const unsigned char*>(owned_.back().data());
                 out.size = owned_.back().size();
             } else {
+                // A local file, confined to this file's folder (referenced_file.h).
                 const std::string rel = percent_decode(uri);
                 if (rel.find("://") != std::string::npos) fail(who + ": external URI " + uri + " is not a local file");
-                const std::filesystem::path p = path_.parent_path() / rel;
-                std::ifstream in(p, std::ios::binary);
-                if (!in) fail(who + ": cannot open buffer file " + p.string());
-                std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
-                                                 std::istreambuf_iterator<char>());
-                owned_.push_back(std::move(bytes));
-                out.data = owned_.back().data();
+                std::string why;
+                const auto ref = resolve_referenced_file(path_, rel, allow_external_, why);
+                if (!ref) fail(who + ": buffer file '" + uri + "' " + why);
+                if (ref->size < static_cast<uint64_t>(len))
+                    fail(who + ": byteLength " + std::to_string(len) + " but buffer file '" + uri +
+                         "' holds only " + std::to_string(ref->size) + " bytes (truncated?)");
+                auto bytes = read_referenced_file(*ref, static_cast<uint64_t>(len), why);
+                if (!bytes) fail(who + ": buffer file '" + uri + "' " + why);
+                owned_.push_back(std::move(*bytes));
+                out.data = reinterpret_cast<const unsigned char*>(owned_.back().data());
                 out.size = owned_.back().size();
             }
             if (static_cast<uint64_t>(len) > out.size)
                 fail(who + ": byteLength " + std::to_string(len) + " but only " +
                      std::to_string(out.size) + " bytes of data (truncated?)");
             out.size = static_cast<size_t>(len);
+            data_bytes_ += out.size;
         }
     }
 
@@ -334,21 +342,33 @@ private:
         if (full_count < 0) fail(aw + ": negative count");
         if (a.contains("sparse")) fail(aw + ": sparse accessors are not supported");
         const bool normalized = a.contains("normalized") && a["normalized"].is_boolean() && a["normalized"].get<bool>();
-        count_out = static_cast<size_t>(count);
-        std::vector<double> out(count_out * size_t(comps), 0.0);
-        if (!a.contains("bufferView")) return out;  // all zeros, as the spec says
-        const View v = view(require_int(a, "bufferView", aw), aw);
+        // Every count is checked against the bytes behind it before anything is allocated: a
+        // 2 KB file may declare 2^62 elements.
         const size_t elem = size_t(csize) * size_t(comps);
+        if (!a.contains("bufferView")) {
+            // All zeros, as the spec says; more of them than the file has bytes is no model.
+            if (uint64_t(count) > data_bytes_ / elem + 1)
+                fail(aw + ": " + std::to_string(count) + " elements without a bufferView, more than "
+                     "the file's " + std::to_string(data_bytes_) + " bytes can describe");
+            count_out = static_cast<size_t>(count);
+            return std::vector<double>(count_out * size_t(comps), 0.0);
+        }
+        const View v = view(require_int(a, "bufferView", aw), aw);
         const size_t stride = v.stride ? v.stride : elem;
         if (get_int(a, "byteOffset", 0, aw) < 0) fail(aw + ": negative byteOffset");
+        if (first > 0 && uint64_t(first) > v.size / stride) fail(aw + ": element window out of range");
         const int64_t off = get_int(a, "byteOffset", 0, aw) + first * int64_t(stride);
         if (off < 0) fail(aw + ": element window out of range");
         if (count > 0) {
-            const uint64_t end = uint64_t(off) + uint64_t(stride) * uint64_t(count - 1) + elem;
-            if (end > v.size || stride < elem)
+            // off + stride * (count - 1) + elem <= v.size, without overflow
+            const bool fits = stride >= elem && uint64_t(off) <= v.size && elem <= v.size - uint64_t(off) &&
+                              uint64_t(count - 1) <= (v.size - uint64_t(off) - elem) / stride;
+            if (!fits)
                 fail(aw + ": " + std::to_string(count) + " elements from offset " + std::to_string(off) +
                      " run past the end of its buffer view (" + std::to_string(v.size) + " bytes)");
         }
+        count_out = static_cast<size_t>(count);
+        std::vector<double> out(count_out * size_t(comps), 0.0);
         for (size_t i = 0; i < count_out; ++i) {
             const unsigned char* p = v.data + off + i * stride;
             for (int c = 0; c < comps; ++c) {
@@ -509,6 +529,8 @@ private:
             if (stride == 0) stride = int64_t(csize) * comps;
             if (stride <= 0 || off < 0) return std::nullopt;
             const int64_t start = off / stride, count = a["count"].get<int64_t>();
+            // Larger windows cannot be indexed (uint32); read_accessor says why.
+            if (count < 0 || count > INT32_MAX || start > INT32_MAX) return std::nullopt;
             if (first) {
                 w.start = start;
                 w.count = count;
@@ -879,9 +901,11 @@ private:
     std::string file_;
     std::string data_;
     size_t bin_offset_ = 0, bin_size_ = 0;
+    uint64_t data_bytes_ = 0;  ///< the file's size plus every buffer's byteLength
     json doc_;
     std::vector<Buffer> buffers_;
-    std::vector<std::vector<unsigned char>> owned_;
+    std::vector<std::string> owned_;  ///< buffers from data URIs and files
+    bool allow_external_ = false;     ///< ImportOptions::allow_external_files
     std::vector<int32_t> material_map_;
     SceneBuilder builder_{"root"};
     std::map<int64_t, MeshRef> mesh_refs_;
@@ -901,9 +925,9 @@ public:
         if (first == std::string_view::npos || head[first] != '{') return false;
         return head.find("\"asset\"") != std::string_view::npos;
     }
-    Scene read(const std::filesystem::path& path, const ImportOptions&, ImportReport& report) const override {
+    Scene read(const std::filesystem::path& path, const ImportOptions& opt, ImportReport& report) const override {
         const auto t0 = std::chrono::steady_clock::now();
-        GltfReader reader(path);
+        GltfReader reader(path, opt.allow_external_files);
         Scene s = reader.read();
         report.unit = "m";
         report.unit_to_metre = 1.0;

@@ -12,6 +12,7 @@
 
 #include "cad2sg/graph/errors.h"
 #include "obj_parser.h"
+#include "referenced_file.h"
 #include "registry.h"
 
 namespace cad2sg {
@@ -79,21 +80,24 @@ public:
         ro.threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
         ro.progress = opt.progress;
         ro.release = [&map](const char* b, const char* e) { map.release(b, e); };
-        const std::filesystem::path dir = path.parent_path();
-        ro.load_mtl = [dir](const std::string& name) -> std::optional<std::string> {
-            std::filesystem::path p = dir / name;
-            std::error_code ec;
-            if (!std::filesystem::is_regular_file(p, ec)) {
+        // A library must lie in the OBJ's folder (referenced_file.h); a refused or missing
+        // one is a warning and default colours, never an error.
+        ro.load_mtl = [path, allow = opt.allow_external_files](
+                          const std::string& name, std::string& why) -> std::optional<std::string> {
+            auto ref = detail::resolve_referenced_file(path, name, allow, why);
+            if (!ref && name.find('\\') != std::string::npos) {
                 std::string unix_name = name;  // files written on Windows: "..\\mat.mtl"
                 std::replace(unix_name.begin(), unix_name.end(), '\\', '/');
-                p = dir / unix_name;
-                if (!std::filesystem::is_regular_file(p, ec)) return std::nullopt;
+                ref = detail::resolve_referenced_file(path, unix_name, allow, why);
             }
-            std::ifstream in(p, std::ios::binary);
-            if (!in) return std::nullopt;
-            std::ostringstream ss;
-            ss << in.rdbuf();
-            return std::move(ss).str();
+            if (!ref) return std::nullopt;
+            // An MTL is a few KB; one of more than 256 MiB is not a material library.
+            constexpr uint64_t kMaxMtlBytes = uint64_t(256) << 20;
+            if (ref->size > kMaxMtlBytes) {
+                why = "is " + std::to_string(ref->size) + " bytes, more than an MTL file holds";
+                return std::nullopt;
+            }
+            return detail::read_referenced_file(*ref, ref->size, why);
         };
         Scene s = obj::read_obj(map.text(), file, ro, report);
         report.format = "OBJ";

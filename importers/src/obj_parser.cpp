@@ -31,6 +31,7 @@
 #include <cstring>
 #include <exception>
 #include <mutex>
+#include <map>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -197,6 +198,50 @@ struct ChunkPlan {
     ChunkCounts counts;
 };
 
+/// Whether `s` is valid UTF-8 (no overlong forms, no surrogates, at most U+10FFFF).
+bool valid_utf8(std::string_view s) {
+    size_t i = 0;
+    while (i < s.size()) {
+        const auto c = static_cast<unsigned char>(s[i]);
+        if (c < 0x80) {
+            ++i;
+            continue;
+        }
+        size_t n = 0;
+        uint32_t cp = 0;
+        if ((c & 0xE0) == 0xC0) n = 1, cp = c & 0x1Fu;
+        else if ((c & 0xF0) == 0xE0) n = 2, cp = c & 0x0Fu;
+        else if ((c & 0xF8) == 0xF0) n = 3, cp = c & 0x07u;
+        else return false;
+        if (s.size() - i <= n) return false;
+        for (size_t k = 1; k <= n; ++k) {
+            const auto d = static_cast<unsigned char>(s[i + k]);
+            if ((d & 0xC0) != 0x80) return false;
+            cp = (cp << 6) | (d & 0x3Fu);
+        }
+        static constexpr uint32_t kMin[] = {0, 0x80, 0x800, 0x10000};
+        if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+        i += n + 1;
+    }
+    return true;
+}
+
+/// `s` read as ISO 8859-1 (Latin-1, what older exporters write), in UTF-8.
+std::string latin1_to_utf8(std::string_view s) {
+    std::string out;
+    out.reserve(s.size() + s.size() / 4);
+    for (const char ch : s) {
+        const auto c = static_cast<unsigned char>(ch);
+        if (c < 0x80) {
+            out += ch;
+        } else {
+            out += static_cast<char>(0xC0 | (c >> 6));
+            out += static_cast<char>(0x80 | (c & 0x3F));
+        }
+    }
+    return out;
+}
+
 bool is_free_form(std::string_view k) {
     static const std::set<std::string_view> kw = {
         "cstype", "deg",   "bmat",   "step",   "curv",   "curv2",      "surf",      "parm",
@@ -348,9 +393,28 @@ private:
         if (s < e_ && *s == '+') ++s;
         double d = 0.0;
         const auto r = fast_float::from_chars(s, e_, d);
-        if (r.ptr == s || !delim(r.ptr)) fail("expected a number, found " + token_at(p_));
+        if (r.ptr == s) fail("expected a number, found " + token_at(p_));
+        const char* end = r.ptr;
+        if (!delim(end)) {
+            // A malformed exponent ("3.1+e2", "1.5e+", "2.0E-1-"), written by some real
+            // exporters: read, as strtod-based readers do, up to the bad character, and warn.
+            // Anything else after the digits ("0x", "1a") stays an error.
+            bool exponent = false;
+            while (!delim(end)) {
+                const char c = *end;
+                if (c == 'e' || c == 'E' || c == '+' || c == '-') exponent = true;
+                else if (static_cast<unsigned>(c - '0') >= 10u && c != '.') break;
+                ++end;
+            }
+            if (!exponent || !delim(end)) fail("expected a number, found " + token_at(p_));
+            auto& m = out_.skipped["malformed_number"];
+            if (m.count++ == 0) {
+                m.first_line = stmt_line_;
+                m.example = token_at(p_);
+            }
+        }
         if (!std::isfinite(d)) fail(token_at(p_) + " is not a finite number");
-        p_ = r.ptr;
+        p_ = end;
         return d;
     }
     /// Up to `max` numbers to the end of the statement; returns how many.
@@ -704,10 +768,14 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
             if (k == "l") what = "'l' (polyline) statement(s) skipped: lines are not imported";
             else if (k == "p") what = "'p' (point) statement(s) skipped: points are not imported";
             else if (k == "unsupported") what = "free-form statement(s) skipped (first '" + s.example + "')";
+            else if (k == "malformed_number")
+                what = "number(s) with a malformed exponent read up to the bad character (first '" +
+                       s.example + "')";
             else what = "unknown statement(s) skipped (first '" + s.example + "')";
             const std::string count_name = k == "l"   ? "skipped_line_elements"
                                            : k == "p" ? "skipped_point_elements"
                                            : k == "unsupported" ? "skipped_free_form_statements"
+                                           : k == "malformed_number" ? "malformed_numbers"
                                                                 : "skipped_unknown_statements";
             counts[count_name] += s.count;
             report.warn(file + ": line " + std::to_string(s.first_line) + ": " +
@@ -719,16 +787,21 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
     std::unordered_map<std::string, Material> library;
     {
         std::set<std::string> seen;
+        std::map<std::string, std::string> refused;  // why a named library was not read
         for (const auto& r : results) {
             for (const auto& [name, ln] : r.mtllibs) {
                 if (name.empty() || !seen.insert(name).second) continue;
+                std::string why;  // of the last load that found nothing
                 auto load = [&](const std::string& n) -> std::optional<std::string> {
-                    return opt.load_mtl ? opt.load_mtl(n) : std::nullopt;
+                    why = "not found";
+                    return opt.load_mtl ? opt.load_mtl(n, why) : std::nullopt;
                 };
                 // "mtllib a.mtl b.mtl" names several files, but a file name may hold blanks.
                 std::vector<std::pair<std::string, std::optional<std::string>>> files;
                 auto whole = load(name);
+                const std::string whole_why = why;
                 if (whole || name.find_first_of(" \t") == std::string::npos) {
+                    if (!whole) refused.emplace(name, whole_why);
                     files.emplace_back(name, std::move(whole));
                 } else {
                     size_t pos = 0;
@@ -738,6 +811,7 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
                         if (e > pos) {
                             std::string part = name.substr(pos, e - pos);
                             auto content = load(part);
+                            if (!content) refused.emplace(part, why);
                             files.emplace_back(std::move(part), std::move(content));
                         }
                         pos = e + 1;
@@ -745,9 +819,11 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
                 }
                 for (auto& [fname, content] : files) {
                     if (!content) {
-                        ++counts["missing_mtl_files"];
+                        const auto r = refused.find(fname);
+                        const std::string& reason = r != refused.end() ? r->second : whole_why;
+                        ++counts[reason == "not found" ? "missing_mtl_files" : "refused_mtl_files"];
                         report.warn(file + ": line " + std::to_string(ln) + ": material library '" +
-                                    fname + "' not found; its materials get default colours");
+                                    fname + "' " + reason + "; its materials get default colours");
                         continue;
                     }
                     for (auto& m : parse_mtl(*content, fname, report)) {
@@ -822,6 +898,26 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
     }
     results.clear();
     report.read_seconds = seconds_since(t0);
+
+    // Names that are not UTF-8 (glTF's JSON must be) are Latin-1 bytes from an older
+    // exporter: transcoded after matching usemtl to newmtl, so both sides stay the same bytes.
+    {
+        int64_t transcoded = 0;
+        std::string first;
+        auto fix = [&](std::string& name) {
+            if (valid_utf8(name)) return;
+            name = latin1_to_utf8(name);
+            if (transcoded++ == 0) first = name;
+        };
+        for (auto& p : parts) fix(p.name);
+        for (auto& m : materials) fix(m.name);
+        if (transcoded > 0) {
+            counts["latin1_names"] += transcoded;
+            report.warn(file + ": " + std::to_string(transcoded) +
+                        " object, group or material name(s) not valid UTF-8, read as Latin-1 "
+                        "(first '" + first + "')");
+        }
+    }
 
     // 5. Build the parts in parallel, freeing each chunk's faces after its last user.
     const auto t1 = std::chrono::steady_clock::now();

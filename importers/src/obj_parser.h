@@ -43,8 +43,9 @@ struct ReadOptions {
     uint64_t chunk_bytes = 0;
     double crease_angle_deg = kDefaultCreaseAngleDeg;
     /// Returns the text of an MTL file named by `mtllib` (a path relative to the OBJ), or
-    /// nullopt when it cannot be read (a warning). Empty function: MTL files are not read.
-    std::function<std::optional<std::string>(const std::string& name)> load_mtl;
+    /// nullopt when it cannot or may not be read (a warning: "material library 'NAME' WHY"),
+    /// with `why` set ("not found" on entry). Empty function: MTL files are not read.
+    std::function<std::optional<std::string>(const std::string& name, std::string& why)> load_mtl;
     /// Called (from worker threads) with ranges of the buffer the parser has finished with,
     /// so a memory-mapped file's pages can be dropped (MADV_DONTNEED). May be empty.
     std::function<void(const char* begin, const char* end)> release;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -112,6 +113,7 @@ CameraPath CameraPath::from_json(const std::string& text, const std::string& fil
     if (j.is_object() && j.contains("keyframes")) j = j["keyframes"];
     if (!j.is_array() || j.empty()) throw InputError(file, "camera path must be a non-empty list of keyframes");
     std::vector<Keyframe> keys;
+    bool warned_far = false;
     for (size_t k = 0; k < j.size(); ++k) {
         const auto& o = j[k];
         if (!o.is_object() || !o.contains("eye") || !o.contains("target"))
@@ -134,6 +136,18 @@ CameraPath CameraPath::from_json(const std::string& text, const std::string& fil
         }
         if (glm::length(kf.camera.target - kf.camera.eye) <= 0.0)
             throw InputError(file, fmt::format("keyframe {}: eye and target coincide", k));
+        // The GPU takes the view in 32-bit floats: beyond about 1e12 m nothing is resolved
+        // (and past 3.4e38 the matrix is infinite): a blank image, said once.
+        constexpr double kFarMetres = 1e12;
+        const double far = std::max({std::abs(kf.camera.eye.x), std::abs(kf.camera.eye.y),
+                                     std::abs(kf.camera.eye.z), std::abs(kf.camera.target.x),
+                                     std::abs(kf.camera.target.y), std::abs(kf.camera.target.z)});
+        if (far > kFarMetres && !warned_far) {
+            spdlog::warn("{}: keyframe {}: camera {:.3g} m from the origin, beyond what 32-bit "
+                         "floats on the GPU resolve: the image will be blank",
+                         file, k, far);
+            warned_far = true;
+        }
         keys.push_back(kf);
     }
     return CameraPath(std::move(keys));

@@ -54,6 +54,11 @@ struct ImportOptions {
     /// (ImportReport::deviation_max / deviation_rms); costs a few surface evaluations per
     /// triangle.
     bool measure_deviation = false;
+    /// glTF buffer uris, OBJ mtllib: also read files outside the folder of the file that
+    /// names them (absolute paths, "..", symlinks leading out). Off by default: an input
+    /// from elsewhere must not read the machine's files (importers/src/referenced_file.h).
+    /// Special files (devices, pipes, folders) are refused either way.
+    bool allow_external_files = false;
     ProgressFn progress;
 };
 
