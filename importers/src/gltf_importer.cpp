@@ -651,7 +651,7 @@ private:
         const auto pos = read_attribute(attrs, "POSITION", 3, n, pw, first, take);
         const size_t before = mesh.positions.size();
         for (size_t i = 0; i < n; ++i) {
-            const glm::vec3 p(float(pos[3 * i]), float(pos[3 * i + 1]), float(pos[3 * i + 2]));
+            const glm::vec3 p{float(pos[3 * i]), float(pos[3 * i + 1]), float(pos[3 * i + 2])};
             if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
                 fail(pw + ": POSITION holds NaN or infinite values");
             mesh.positions.push_back(p);

@@ -1,10 +1,11 @@
 #!/bin/sh
-# Configures (once) and builds the OBJ parser's libFuzzer target with clang in its own build
-# tree, for the fuzz run of the test suite (tests/e2e/fuzz.cmake).
-#   fuzz_build.sh SOURCE_DIR BUILD_DIR
+# Configures (once) and builds the libFuzzer targets with clang in their own build tree, for
+# the fuzz runs of the test suite (tests/e2e/fuzz.cmake).
+#   fuzz_build.sh SOURCE_DIR BUILD_DIR TARGET...
 # Exit 77 (a skip) where clang cannot link -fsanitize=fuzzer (no libclang-rt).
 set -eu
 src=$1; bin=$2
+shift 2
 mkdir -p "$bin"
 probe="$bin/probe.cpp"
 printf '#include <cstdint>\n#include <cstddef>\nextern "C" int LLVMFuzzerTestOneInput(const uint8_t*, size_t) { return 0; }\n' > "$probe"
@@ -18,4 +19,4 @@ if [ ! -f "$bin/build.ninja" ]; then
     -DCAD2SG_FUZZ=ON -DCAD2SG_BUILD_TESTS=OFF -DCAD2SG_BUILD_BENCH=OFF > "$bin/configure.log" 2>&1 \
     || { cat "$bin/configure.log"; exit 1; }
 fi
-cmake --build "$bin" --target obj_fuzz
+cmake --build "$bin" --target "$@"
