@@ -8,13 +8,8 @@
 #include <StepGeom_Line.hxx>
 #include <StepGeom_Placement.hxx>
 #include <StepGeom_Vector.hxx>
-#include <StepRepr_ItemDefinedTransformation.hxx>
-#include <StepRepr_MappedItem.hxx>
 #include <StepRepr_NextAssemblyUsageOccurrence.hxx>
-#include <StepRepr_PropertyDefinitionRepresentation.hxx>
-#include <StepRepr_RepresentationMap.hxx>
-#include <StepRepr_RepresentationRelationship.hxx>
-#include <StepShape_ContextDependentShapeRepresentation.hxx>
+#include <StepShape_VertexPoint.hxx>
 #include <TCollection_HAsciiString.hxx>
 
 #include <fmt/format.h>
@@ -150,7 +145,8 @@ private:
     }
 
     /// The name of a required reference of `e` that is null, or nullptr. Only references
-    /// that OpenCASCADE's transfer dereferences unchecked are listed.
+    /// that OpenCASCADE 7.6's transfer was seen to dereference unchecked (a SIGSEGV with the
+    /// reference dangling) are listed; add one here when a crash shows another.
     static const char* missing_reference(const Handle(Standard_Transient)& e) {
         if (e.IsNull()) return nullptr;
         if (auto p = Handle(StepGeom_Placement)::DownCast(e); !p.IsNull())
@@ -159,39 +155,12 @@ private:
             return v->Orientation().IsNull() ? "orientation" : nullptr;
         if (auto l = Handle(StepGeom_Line)::DownCast(e); !l.IsNull())
             return l->Pnt().IsNull() ? "pnt" : l->Dir().IsNull() ? "dir" : nullptr;
-        if (auto t = Handle(StepRepr_ItemDefinedTransformation)::DownCast(e); !t.IsNull())
-            return t->TransformItem1().IsNull()   ? "transform_item_1"
-                   : t->TransformItem2().IsNull() ? "transform_item_2"
-                                                  : nullptr;
-        if (auto m = Handle(StepRepr_MappedItem)::DownCast(e); !m.IsNull())
-            return m->MappingSource().IsNull()   ? "mapping_source"
-                   : m->MappingTarget().IsNull() ? "mapping_target"
-                                                 : nullptr;
-        if (auto m = Handle(StepRepr_RepresentationMap)::DownCast(e); !m.IsNull())
-            return m->MappingOrigin().IsNull()          ? "mapping_origin"
-                   : m->MappedRepresentation().IsNull() ? "mapped_representation"
-                                                        : nullptr;
-        if (auto r = Handle(StepRepr_RepresentationRelationship)::DownCast(e); !r.IsNull())
-            return r->Rep1().IsNull() ? "rep_1" : r->Rep2().IsNull() ? "rep_2" : nullptr;
-        if (auto c = Handle(StepShape_ContextDependentShapeRepresentation)::DownCast(e);
-            !c.IsNull())
-            return c->RepresentationRelation().IsNull()       ? "representation_relation"
-                   : c->RepresentedProductRelation().IsNull() ? "represented_product_relation"
-                                                              : nullptr;
-        if (auto s = Handle(StepRepr_PropertyDefinitionRepresentation)::DownCast(e); !s.IsNull())
-            return s->UsedRepresentation().IsNull()       ? "used_representation"
-                   : s->Definition().Value().IsNull() ? "definition"
-                                                          : nullptr;
-        if (auto u = Handle(StepRepr_NextAssemblyUsageOccurrence)::DownCast(e); !u.IsNull())
-            return u->RelatingProductDefinitionAP242().Value().IsNull()
-                       ? "relating_product_definition"
-                   : u->RelatedProductDefinitionAP242().Value().IsNull()
-                       ? "related_product_definition"
-                       : nullptr;
-        if (auto d = Handle(StepBasic_ProductDefinition)::DownCast(e); !d.IsNull())
-            return d->Formation().IsNull() ? "formation" : nullptr;
-        if (auto f = Handle(StepBasic_ProductDefinitionFormation)::DownCast(e); !f.IsNull())
-            return f->OfProduct().IsNull() ? "of_product" : nullptr;
+        if (auto v = Handle(StepShape_VertexPoint)::DownCast(e); !v.IsNull())
+            return v->VertexGeometry().IsNull() ? "vertex_geometry" : nullptr;
+        // Not listed, because OpenCASCADE 7.6 copes with them null (tried one by one): the
+        // ends of a NEXT_ASSEMBLY_USAGE_OCCURRENCE, CONTEXT_DEPENDENT_SHAPE_REPRESENTATION,
+        // ITEM_DEFINED_TRANSFORMATION and SHAPE_DEFINITION_REPRESENTATION, a formation's
+        // product (bug32314_corrupted.stp has one), a face's surface.
         return nullptr;
     }
 

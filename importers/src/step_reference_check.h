@@ -46,10 +46,10 @@ struct Part21Nesting {
 /// work session computed it) and throws InputError(file, ...) naming the entity when:
 /// * an entity refers to itself, or entities refer to each other in a cycle;
 /// * the references nest deeper than kMaxReferenceDepth;
-/// * a required reference is missing (a placement without location, a vector without
-///   direction, a representation relationship, mapped item or assembly usage without one
-///   of its ends): a reference to an entity the file does not define, or to an entity of the
-///   wrong type, loads as such a null;
+/// * a reference the transfer needs is missing (a placement without location, a vector
+///   without orientation, a line without point or direction, a vertex without point): a
+///   reference to an entity the file does not define, to itself or to an entity of the wrong
+///   type loads as such a null;
 /// * the assembly (NEXT_ASSEMBLY_USAGE_OCCURRENCE) has a cycle, a product inside itself, or
 ///   is deeper than kMaxAssemblyDepth.
 /// Linear in the entities and references.

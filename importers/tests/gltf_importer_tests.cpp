@@ -173,6 +173,66 @@ TEST(GltfImporter, AccessorPastItsBufferViewIsAnInputError) {
     EXPECT_THAT(e, HasSubstr("run past the end"));
 }
 
+TEST(GltfImporter, HugeAccessorCountsAreInputErrorsBeforeAnyAllocation) {
+    // Issue 17: 2^32-1 or 2^62 elements declared in a small glb (stride * count overflows
+    // 64 bits for 2^62): "unusable input", never "out of memory".
+    for (const uint64_t count : {uint64_t(4294967295u), uint64_t(1) << 62, uint64_t(1) << 63 >> 1}) {
+        json doc = triangle_doc();
+        doc["accessors"][0]["count"] = count;
+        const std::string e = import_error(write_file("huge.glb", make_glb(doc, triangle_bin())));
+        EXPECT_THAT(e, HasSubstr("run past the end")) << count;
+        doc = triangle_doc();
+        doc["accessors"][1]["count"] = count;
+        EXPECT_THAT(import_error(write_file("huge_idx.glb", make_glb(doc, triangle_bin()))),
+                    HasSubstr("run past the end")) << count;
+        doc = triangle_doc();
+        doc["accessors"][0].erase("bufferView");
+        doc["accessors"][0]["count"] = count;
+        EXPECT_THAT(import_error(write_file("unbacked.glb", make_glb(doc, triangle_bin()))),
+                    HasSubstr("without a bufferView")) << count;
+    }
+}
+
+TEST(GltfImporter, BufferUriOutsideTheFileFolderIsRefused) {
+    const fs::path dir = temp_dir() / "confined";
+    fs::create_directories(dir / "sub");
+    std::ofstream(temp_dir() / "outside.bin", std::ios::binary) << triangle_bin();
+    std::ofstream(dir / "sub" / "inside.bin", std::ios::binary) << triangle_bin();
+    std::error_code ec;
+    fs::remove(dir / "link.bin", ec);
+    fs::create_symlink("../outside.bin", dir / "link.bin");
+    auto with_uri = [&](const std::string& uri) {
+        json doc = triangle_doc();
+        doc["buffers"][0]["uri"] = uri;
+        std::ofstream(dir / "t.gltf") << doc.dump();
+        return import_error(dir / "t.gltf");
+    };
+    EXPECT_EQ(with_uri("sub/inside.bin"), "");
+    EXPECT_EQ(with_uri("sub/../sub/inside.bin"), "");
+    EXPECT_THAT(with_uri("../outside.bin"), HasSubstr("lies outside the folder of t.gltf"));
+    EXPECT_THAT(with_uri("..%2Foutside.bin"), HasSubstr("lies outside the folder"));
+    EXPECT_THAT(with_uri("link.bin"), HasSubstr("lies outside the folder"));
+    EXPECT_THAT(with_uri((temp_dir() / "outside.bin").string()), HasSubstr("is an absolute path"));
+    EXPECT_THAT(with_uri("."), HasSubstr("is not a regular file"));
+    EXPECT_THAT(with_uri("missing.bin"), HasSubstr("does not exist"));
+    // The opt-in reads outside the folder, but never a device.
+    ImportOptions allow;
+    allow.allow_external_files = true;
+    ImportReport rep;
+    json doc = triangle_doc();
+    doc["buffers"][0]["uri"] = "../outside.bin";
+    std::ofstream(dir / "t.gltf") << doc.dump();
+    EXPECT_NO_THROW((void)import_file(dir / "t.gltf", allow, rep));
+    doc["buffers"][0]["uri"] = "/dev/zero";
+    std::ofstream(dir / "t.gltf") << doc.dump();
+    try {
+        (void)import_file(dir / "t.gltf", allow, rep);
+        ADD_FAILURE() << "/dev/zero read";
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("is not a regular file"));
+    }
+}
+
 TEST(GltfImporter, BufferViewOutsideBufferIsAnInputError) {
     json doc = triangle_doc();
     doc["bufferViews"][1]["byteOffset"] = 4000;

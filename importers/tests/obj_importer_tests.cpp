@@ -502,6 +502,56 @@ TEST_F(ObjTest, MalformedNumbersAndCornersRejected) {
     EXPECT_NE(error_of("v 0 0 0 1 2 3 4 5\n").find("line 1: too many numbers"), std::string::npos);
 }
 
+TEST_F(ObjTest, MtlOutsideTheObjFolderIsRefusedWithDefaultColours) {
+    // Issue 17: "mtllib ../x.mtl" or an absolute path must not read files elsewhere.
+    const fs::path sub = dir_ / "sub";
+    fs::create_directories(sub);
+    write("outside.mtl", "newmtl red\nKd 1 0 0\n");
+    const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+    for (const std::string lib : {std::string("../outside.mtl"), (dir_ / "outside.mtl").string()}) {
+        report_ = {};
+        const Scene s = import_file(write("sub/t.obj", "mtllib " + lib + "\n" + tri), {}, report_);
+        const Mesh& m = mesh_of(s, parts(s)[0]);
+        EXPECT_EQ(s.materials[static_cast<size_t>(m.primitives[0].material)].base_color,
+                  Material{}.base_color) << lib;
+        EXPECT_EQ(report_.counts.at("refused_mtl_files"), 1) << lib;
+        ASSERT_GE(report_.warnings.size(), 1u);
+        EXPECT_NE(report_.warnings[0].find("outside.mtl"), std::string::npos) << report_.warnings[0];
+    }
+    // The explicit opt-in reads it.
+    ImportOptions allow;
+    allow.allow_external_files = true;
+    report_ = {};
+    const Scene s = import_file(write("sub/t.obj", "mtllib ../outside.mtl\n" + tri), allow, report_);
+    const Mesh& m = mesh_of(s, parts(s)[0]);
+    EXPECT_EQ(s.materials[static_cast<size_t>(m.primitives[0].material)].base_color, glm::vec3(1, 0, 0));
+}
+
+TEST_F(ObjTest, MalformedExponentReadUpToTheBadCharacterWithAWarning) {
+    const Scene s = import("v 0 0 0\nv 3.1+e2 0 0\nv 0 1.5e+ 0\nf 1 2 3\n");
+    ASSERT_EQ(parts(s).size(), 1u);
+    EXPECT_EQ(report_.counts.at("malformed_numbers"), 2);
+    ASSERT_EQ(report_.warnings.size(), 1u);
+    EXPECT_NE(report_.warnings[0].find("line 2"), std::string::npos) << report_.warnings[0];
+    EXPECT_NE(report_.warnings[0].find("3.1+e2"), std::string::npos) << report_.warnings[0];
+    const Aabb b = s.world_bounds[0];
+    EXPECT_NEAR(b.max.x, 3.1, 1e-6);  // 3.1, not 310
+    EXPECT_NEAR(b.max.y, 1.5, 1e-6);
+}
+
+TEST_F(ObjTest, Latin1NamesTranscodedToUtf8WithAWarning) {
+    write("l.mtl", "newmtl Stahl geb\xfcrstet\nKd 0 0 1\n");
+    const Scene s = import("mtllib l.mtl\no W\xfcrfel\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                           "usemtl Stahl geb\xfcrstet\nf 1 2 3\n");
+    ASSERT_EQ(parts(s).size(), 1u);
+    EXPECT_EQ(s.name[parts(s)[0]], "W\xc3\xbcrfel");
+    const Mesh& m = mesh_of(s, parts(s)[0]);
+    const Material& mat = s.materials[static_cast<size_t>(m.primitives[0].material)];
+    EXPECT_EQ(mat.name, "Stahl geb\xc3\xbcrstet");
+    EXPECT_EQ(mat.base_color, glm::vec3(0, 0, 1));  // usemtl still matched newmtl
+    EXPECT_EQ(report_.counts.at("latin1_names"), 2);
+}
+
 TEST_F(ObjTest, EmptyFileRejected) {
     EXPECT_NE(error_of("").find("file is empty"), std::string::npos);
 }

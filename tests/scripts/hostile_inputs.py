@@ -188,6 +188,16 @@ def step_dangling_point():
     return s.text("dangling_point")
 
 
+def step_dangling(entity):
+    """A box whose first `entity` (VECTOR, LINE, VERTEX_POINT) names #999999 instead of its
+    first reference: each crashed OpenCASCADE 7.6's transfer."""
+    import re
+    text = step_box()
+    out = re.sub(r"(#\d+=%s\('',)#\d+" % entity, r"\g<1>#999999", text, count=1)
+    assert out != text
+    return out
+
+
 def step_parentheses(depth):
     """A box whose origin point's coordinates sit inside `depth` parentheses."""
     s = Step()
@@ -356,6 +366,9 @@ STEP_CASES = {
     "step_product_in_itself": step_product_in_itself,
     "step_self_reference": step_self_reference,
     "step_dangling_point": step_dangling_point,
+    "step_dangling_vector": lambda: step_dangling("VECTOR"),
+    "step_dangling_line": lambda: step_dangling("LINE"),
+    "step_dangling_vertex": lambda: step_dangling("VERTEX_POINT"),
     "step_parens_10000": lambda: step_parentheses(10000),
     "step_parens_100000": lambda: step_parentheses(100000),
     "step_chain_4000": lambda: step_chain(4000),
