@@ -821,7 +821,8 @@ Scene read_obj(std::string_view text, const std::string& file, const ReadOptions
                     if (!content) {
                         const auto r = refused.find(fname);
                         const std::string& reason = r != refused.end() ? r->second : whole_why;
-                        ++counts[reason == "not found" ? "missing_mtl_files" : "refused_mtl_files"];
+                        const bool missing = reason == "not found" || reason == "does not exist";
+                        ++counts[missing ? "missing_mtl_files" : "refused_mtl_files"];
                         report.warn(file + ": line " + std::to_string(ln) + ": material library '" +
                                     fname + "' " + reason + "; its materials get default colours");
                         continue;

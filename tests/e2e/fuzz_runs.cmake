@@ -26,7 +26,8 @@ function(cad2sg_fuzz_runs bin work fixture)
                      -timeout=10 -rss_limit_mb=2048 -print_final_stats=1
                      -artifact_prefix=${work}/artifacts/${f}-
                      ${work}/${f}_corpus ${PROJECT_SOURCE_DIR}/importers/fuzz/corpus/${f})
-    set_tests_properties(${f}_fuzz_run PROPERTIES LABELS "fuzz" TIMEOUT 240 SKIP_RETURN_CODE 77)
+    set_tests_properties(${f}_fuzz_run PROPERTIES LABELS "fuzz" TIMEOUT 240 SKIP_RETURN_CODE 77
+      ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/importers/fuzz/lsan.supp")
     if(fixture)
       set_tests_properties(${f}_fuzz_run PROPERTIES FIXTURES_REQUIRED ${fixture})
     endif()
