@@ -84,7 +84,7 @@ std::unique_ptr<StepReading> parse_step(const StepFile& file, const ImportOption
     reader.SetMatMode(false);
     reader.SetViewMode(false);
     const bool own_parser = opt.step_parser != "occt";
-    r->part21 = new Part21Library(own_parser, &file.text);
+    r->part21 = new Part21Library(own_parser, &file.text, /*drop_unreferenced=*/true);
     reader.ChangeReader().WS()->SetLibrary(r->part21);
     IFSelect_ReturnStatus st = IFSelect_RetFail;
     const auto tp = Clock::now();
@@ -93,6 +93,9 @@ std::unique_ptr<StepReading> parse_step(const StepFile& file, const ImportOption
         st = reader.ReadFile(name.c_str());
         report.stage_seconds["parse"] = std::chrono::duration<double>(Clock::now() - tp).count();
         if (!r->part21->refusal().empty()) throw InputError(name, r->part21->refusal());
+        if (r->part21->dropped() > 0)
+            report.counts["step_unreferenced_points_skipped"] =
+                static_cast<int64_t>(r->part21->dropped());
         if (!r->part21->fallback_reason().empty() && own_parser) {
             spdlog::debug("{}: read by OpenCASCADE's STEP parser ({})", name,
                           r->part21->fallback_reason());

@@ -36,7 +36,9 @@ struct StepReading {
 };
 
 /// Parses `file` with `heal` (Off, Full or Light: not Auto) set for the transfer to come.
-/// Adds stages "codepage" and "parse" and a count "step_parser_fallbacks" to `report`.
+/// Adds stages "codepage" and "parse" and the counts "step_parser_fallbacks" and
+/// "step_unreferenced_points_skipped" (CARTESIAN_POINT/DIRECTION entities nothing refers to,
+/// left out by cad2sg's parser) to `report`.
 /// Throws InputError naming the file when the text is refused or the reader fails.
 [[nodiscard]] std::unique_ptr<StepReading> parse_step(const StepFile& file,
                                                       const ImportOptions& opt, ShapeHealing heal,

@@ -84,7 +84,6 @@ Material to_material(const std::optional<Quantity_ColorRGBA>& c) {
 struct WalkItem {
     TDF_Label label;  ///< a reference (component) or a free top-level label
     int32_t parent;
-    std::string parent_path;
     std::optional<Quantity_ColorRGBA> inherited;
 };
 
@@ -99,7 +98,7 @@ void walk_labels(const TDF_LabelSequence& free_labels, const Handle(XCAFDoc_Colo
 
     std::vector<WalkItem> stack;
     for (int i = free_labels.Length(); i >= 1; --i)
-        stack.push_back({free_labels.Value(i), -1, {}, std::nullopt});
+        stack.push_back({free_labels.Value(i), -1, std::nullopt});
 
     while (!stack.empty()) {
         WalkItem item = std::move(stack.back());
@@ -118,7 +117,9 @@ void walk_labels(const TDF_LabelSequence& free_labels, const Handle(XCAFDoc_Colo
             continue;
         }
         const std::string entry = label_entry(ref.IsNull() ? def : ref);
-        const std::string path = item.parent_path.empty() ? entry : item.parent_path + "/" + entry;
+        // The node's own entry: the whole path from the root on every node would make the
+        // output grow with the square of the assembly depth (issue 17).
+        const std::string& path = entry;
         std::string name = label_name(ref);
         // CAD systems that leave occurrences unnamed write the NAUO entity's own id
         // ("NAUO12"): the product name says more.
@@ -147,7 +148,7 @@ void walk_labels(const TDF_LabelSequence& free_labels, const Handle(XCAFDoc_Colo
             nodes.push_back(std::move(n));
             const auto self = static_cast<int32_t>(nodes.size() - 1);
             for (int i = comps.Length(); i >= 1; --i)
-                stack.push_back({comps.Value(i), self, path, color});
+                stack.push_back({comps.Value(i), self, color});
             continue;
         }
 

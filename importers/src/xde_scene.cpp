@@ -7,8 +7,8 @@
 //   stack (no recursion: deep files cannot overflow the C++ stack).
 // * Names: the instance (reference label) name, else the product (referred label) name, else
 //   "<kind> <label entry>". OpenCASCADE's generated "=>[0:1:1:2]" names are never used; raw
-//   CR/LF from wrapped STEP strings are cleaned. source_path = the label entries from the root
-//   joined with '/'.
+//   CR/LF from wrapped STEP strings are cleaned. source_path = the node's own label entry (the
+//   path from the root is the entries of its ancestors and its own, joined with '/').
 // * Skipped: invisible items (XCAFDoc_ColorTool::IsVisible false on the instance or its
 //   definition) -> notes["invisible_items"]; assemblies without components ->
 //   notes["empty_assemblies"]; parts whose shape gives no triangle -> kept as a Transform node
