@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstring>
 #include <cstdint>
 #include <vector>
 
@@ -137,11 +138,27 @@ private:
             const Handle(Standard_Transient)& e = model_->Value(num);
             const char* missing = missing_reference(e);
             if (!missing) continue;
+            if (!used_by_intact_entity(e)) continue;
             fail(fmt::format("entity {} has no {}: its reference names no entity of the required "
                              "type (one the file does not define, the entity itself, or one of "
                              "another type){}",
                              label(static_cast<uint32_t>(num)), missing, load_fail(num)));
         }
+    }
+
+    /// Whether an entity that loaded without a fail of its own refers to `e`: the transfer
+    /// then reaches `e` and dereferences the null. Where every user is itself broken (or
+    /// nothing uses `e`), OpenCASCADE drops the users first: bug32314_corrupted.stp has a
+    /// vertex without point on an edge without curve, a vector without direction that
+    /// nothing uses, and converts.
+    bool used_by_intact_entity(const Handle(Standard_Transient)& e) const {
+        for (Interface_EntityIterator it = graph_.Sharings(e); it.More(); it.Next()) {
+            const Standard_Integer num = graph_.EntityNumber(it.Value());
+            if (num <= 0) continue;
+            const Handle(Interface_Check)& ch = model_->Check(num, Standard_True);
+            if (ch.IsNull() || ch->NbFails() == 0) return true;
+        }
+        return false;
     }
 
     /// The name of a required reference of `e` that is null, or nullptr. Only references

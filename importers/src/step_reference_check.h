@@ -49,7 +49,7 @@ struct Part21Nesting {
 /// * a reference the transfer needs is missing (a placement without location, a vector
 ///   without orientation, a line without point or direction, a vertex without point): a
 ///   reference to an entity the file does not define, to itself or to an entity of the wrong
-///   type loads as such a null;
+///   type loads as such a null), where an entity that loaded intact uses the broken one;
 /// * the assembly (NEXT_ASSEMBLY_USAGE_OCCURRENCE) has a cycle, a product inside itself, or
 ///   is deeper than kMaxAssemblyDepth.
 /// Linear in the entities and references.

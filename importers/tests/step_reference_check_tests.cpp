@@ -83,12 +83,21 @@ TEST(StepReferenceCheck, MissingRequiredReferencesAreRefusedNamingTheEntity) {
     const std::string point = "#50=CARTESIAN_POINT('',(0.,0.,0.));\n#51=DIRECTION('',(0.,0.,1.));\n";
     // A reference to an entity the file does not define, to itself, to one of another type.
     for (const std::string ref : {"#999", "#52", "#51"}) {
-        const std::string e =
-            check(products(point + "#52=AXIS2_PLACEMENT_3D('',"  + ref + ",#51,$);\n"));
+        const std::string e = check(products(
+            point + "#52=AXIS2_PLACEMENT_3D('',"  + ref + ",#51,$);\n#60=PLANE('',#52);\n"));
         EXPECT_THAT(e, HasSubstr("entity #52 (AXIS2_PLACEMENT_3D) has no location")) << ref;
     }
-    EXPECT_THAT(check(products(point + "#52=VECTOR('',#999,1.);\n")), HasSubstr("has no orientation"));
-    EXPECT_THAT(check(products("#52=VERTEX_POINT('',#999);\n")), HasSubstr("has no vertex_geometry"));
+    EXPECT_THAT(check(products(point + "#52=VECTOR('',#999,1.);\n#60=LINE('',#50,#52);\n")),
+                HasSubstr("has no orientation"));
+    // Nothing uses the broken entity: OpenCASCADE never reaches it.
+    EXPECT_EQ(check(products(point + "#52=VECTOR('',#999,1.);\n")), "");
+    // A vertex without point is refused only where an intact edge uses it (e2e test
+    // hostile_step_dangling_vertex): on an edge without curve, OpenCASCADE drops the edge.
+    const std::string vertex = point + "#52=VERTEX_POINT('',#999);\n#53=VECTOR('',#51,1.);\n"
+                               "#54=LINE('',#50,#53);\n";
+    EXPECT_EQ(check(products(vertex + "#55=EDGE_CURVE('',#52,#52,#999,.T.);\n")), "");
+    EXPECT_THAT(check(products(vertex + "#55=EDGE_CURVE('',#52,#52,#54,.T.);\n")),
+                HasSubstr("entity #52 (VERTEX_POINT) has no vertex_geometry"));
     // OpenCASCADE copes with a dangling assembly usage end: not refused.
     EXPECT_EQ(check(products("#40=NEXT_ASSEMBLY_USAGE_OCCURRENCE('1','','',#12,#999,$);\n")), "");
     EXPECT_EQ(check(products(point + "#52=AXIS2_PLACEMENT_3D('',#50,#51,$);\n")), "");
