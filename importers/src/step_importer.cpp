@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <STEPControl_Reader.hxx>
 #include <Standard_Failure.hxx>
 #include <TDF_LabelSequence.hxx>
 #include <XCAFDoc_DocumentTool.hxx>
@@ -23,10 +24,12 @@
 
 #include "ap242_tessellated.h"
 #include "cad2sg/graph/errors.h"
+#include "large_stack.h"
 #include "occt_transfer.h"
 #include "registry.h"
 #include "step_file.h"
 #include "step_parse.h"
+#include "step_reference_check.h"
 #include "xde_scene.h"
 
 namespace cad2sg::detail {
@@ -71,6 +74,16 @@ class StepImporter final : public Importer {
 
     [[nodiscard]] Scene read(const std::filesystem::path& path, const ImportOptions& opt,
                              ImportReport& report) const override {
+        // OpenCASCADE's transfer recurses per assembly level: on a stack that holds the
+        // deepest assembly step_reference_check.h accepts.
+        Scene scene;
+        run_with_stack(kStepReadStackBytes, [&] { scene = read_any_healing(path, opt, report); });
+        return scene;
+    }
+
+  private:
+    [[nodiscard]] Scene read_any_healing(const std::filesystem::path& path,
+                                         const ImportOptions& opt, ImportReport& report) const {
         // Stage 1, read: the file's bytes, once, for every later stage and the retry.
         const StepFile file = read_step_file(path);
         try {
@@ -104,7 +117,6 @@ class StepImporter final : public Importer {
         }
     }
 
-  private:
     /// One pass over the stages with `heal` (not Auto).
     [[nodiscard]] Scene read_checked(const StepFile& file, const ImportOptions& opt,
                                      ImportReport& report, ShapeHealing heal) const {
@@ -135,6 +147,10 @@ class StepImporter final : public Importer {
             // Stage 2, parse.
             const std::unique_ptr<StepReading> reading = parse_step(file, opt, heal, report);
             // (Here the parsed model is complete and nothing is transferred yet.)
+            // Cycles, self references, missing required entities, depth: refused before
+            // the transfer walks them (it would crash).
+            STEPControl_Reader& base = reading->reader->ChangeReader();
+            check_step_references(base.StepModel(), base.WS()->Graph(), file.name);
             // Stage 3, transfer and heal.
             transferred = transfer_roots(*reading->reader, doc, report);
             healed = heal_transferred(*reading->healing, opt, report);
