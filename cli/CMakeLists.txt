@@ -9,4 +9,6 @@ foreach(m samples render)
     target_compile_definitions(cad2sg PRIVATE CAD2SG_HAVE_$<UPPER_CASE:${m}>=1)
   endif()
 endforeach()
+# --version and the glTF asset.generator carry the project's version (project(VERSION)).
+target_compile_definitions(cad2sg PRIVATE CAD2SG_VERSION="${PROJECT_VERSION}")
 cad2sg_target_defaults(cad2sg)

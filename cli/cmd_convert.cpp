@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
@@ -62,6 +63,8 @@ nlohmann::json check_json(const MeshCheck& c) {
 }
 
 int run_convert(ConvertArgs& a, CLI::App& cmd) {
+    // With `--json -` stdout carries only the JSON; the tables go to stderr.
+    std::FILE* human = a.json == "-" ? stderr : stdout;
     finish_import_options(a.opt, cmd);
     // Validate every option before the (possibly long) import.
     std::vector<Structure> structures;
@@ -84,6 +87,7 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
         std::filesystem::weakly_canonical(out) == std::filesystem::weakly_canonical(a.in))
         throw UsageError("output " + out.string() + " would overwrite the input");
     a.opt.progress = make_progress(true);
+    a.gltf.generator = "cad2sg " CAD2SG_VERSION;
 
     const auto t0 = std::chrono::steady_clock::now();
     ImportReport rep;
@@ -92,9 +96,9 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
     const SceneStats before = compute_stats(s);
     if (before.parts == 0 || before.triangles == 0)
         throw InputError(a.in, "no geometry to write (0 triangulated parts)");
-    fmt::print("{}: {} parts, {} nodes, depth {}, {} triangles\n", a.in, before.parts, before.nodes,
+    fmt::print(human, "{}: {} parts, {} nodes, depth {}, {} triangles\n", a.in, before.parts, before.nodes,
                before.max_depth, before.triangles);
-    if (rep.deviation_samples > 0) fmt::print("tessellation deviation: {}\n", deviation_summary(rep));
+    if (rep.deviation_samples > 0) fmt::print(human, "tessellation deviation: {}\n", deviation_summary(rep));
 
     nlohmann::json j;
     j["input"] = a.in;
@@ -104,14 +108,14 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
     if (weld) {
         // With --normals the normals are rebuilt anyway: weld positions only.
         const WeldResult w = weld_scene(s, weld_eps, a.normals < 0.0);
-        fmt::print("weld: {} -> {} vertices, {} collapsed triangles removed\n", w.vertices_before,
+        fmt::print(human, "weld: {} -> {} vertices, {} collapsed triangles removed\n", w.vertices_before,
                    w.vertices_after, w.triangles_removed);
         j["weld"] = {{"eps", weld_eps}, {"vertices_before", w.vertices_before},
                      {"vertices_after", w.vertices_after}, {"triangles_removed", w.triangles_removed}};
     }
     if (a.normals >= 0.0) {
         recompute_normals_scene(s, a.normals);
-        fmt::print("normals: recomputed with a {:g} degree crease angle\n", a.normals);
+        fmt::print(human, "normals: recomputed with a {:g} degree crease angle\n", a.normals);
         j["normals_crease_deg"] = a.normals;
     }
     if (a.check) {
@@ -130,19 +134,19 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
             e["mesh"] = p.mesh;
             jp.push_back(std::move(e));
             if (shown++ < 20)
-                fmt::print("  check {}: {} boundary loops ({} edges), {} non-manifold edges, {} flipped edges\n",
+                fmt::print(human, "  check {}: {} boundary loops ({} edges), {} non-manifold edges, {} flipped edges\n",
                            s.name[p.node].empty() ? fmt::format("node {}", p.node) : s.name[p.node],
                            c.boundary_loops, c.boundary_edges, c.non_manifold_edges, c.inconsistent_edges);
         }
-        if (shown > 20) fmt::print("  ... and {} more parts with problems (see --json)\n", shown - 20);
-        fmt::print("check: {} parts, {} open, {} with non-manifold edges, {} with flipped edges\n",
+        if (shown > 20) fmt::print(human, "  ... and {} more parts with problems (see --json)\n", shown - 20);
+        fmt::print(human, "check: {} parts, {} open, {} with non-manifold edges, {} with flipped edges\n",
                    parts.size(), open, nonman, flipped);
         j["check"] = {{"parts", parts.size()}, {"open", open}, {"non_manifold", nonman},
                       {"flipped", flipped}, {"problems", jp}};
     }
     if (!a.lods.empty()) {
         const LodResult l = generate_lods(s, a.lods, a.opt.threads);
-        fmt::print("lod: {} levels for {} meshes, {} -> {} triangles over all levels, {:.2f} s\n",
+        fmt::print(human, "lod: {} levels for {} meshes, {} -> {} triangles over all levels, {:.2f} s\n",
                    l.lod_meshes, l.meshes, l.triangles_before, l.triangles_lods, l.seconds);
         j["lod"] = {{"ratios", a.lods}, {"lod_meshes", l.lod_meshes}, {"meshes", l.meshes},
                     {"triangles_before", l.triangles_before}, {"triangles_lods", l.triangles_lods},
@@ -153,7 +157,7 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
         std::error_code ec;
         std::filesystem::create_directories(out.parent_path(), ec);
     }
-    fmt::print("{:<12} {:>10} {:>8} {:>7} {:>12}   output\n", "structure", "build ms", "nodes", "depth",
+    fmt::print(human, "{:<12} {:>10} {:>8} {:>7} {:>12}   output\n", "structure", "build ms", "nodes", "depth",
                "inner vol");
     nlohmann::json js = nlohmann::json::array();
     int rc = 0;
@@ -170,10 +174,10 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
         }
         const std::filesystem::path path = output_for(out, st, structures.size());
         const GltfWriteReport w = write_gltf(g, path, a.gltf);
-        fmt::print("{:<12} {:>10.2f} {:>8} {:>7} {:>12.3f}   {} ({} bytes)\n", to_string(st),
+        fmt::print(human, "{:<12} {:>10.2f} {:>8} {:>7} {:>12.3f}   {} ({} bytes)\n", to_string(st),
                    r.build_seconds * 1e3, r.nodes, r.depth, r.inner_volume_ratio, path.string(), w.bytes);
         if (a.gltf.draco)
-            fmt::print("{:<12} Draco position error: max {:.3g} m, rms {:.3g} m\n", "",
+            fmt::print(human, "{:<12} Draco position error: max {:.3g} m, rms {:.3g} m\n", "",
                        w.draco_max_error, w.draco_rms_error);
         nlohmann::json e = {{"structure", to_string(st)},
                             {"leaf_size", st.leaf_size},
@@ -188,12 +192,12 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
                             {"write_seconds", w.seconds}};
         if (a.gltf.draco) e["draco_error_m"] = {{"max", w.draco_max_error}, {"rms", w.draco_rms_error}};
         if (a.gltf.strips && !a.gltf.draco) {
-            fmt::print("{:<12} strips: {:.2f} indices per triangle (lists: 3)\n", "",
+            fmt::print(human, "{:<12} strips: {:.2f} indices per triangle (lists: 3)\n", "",
                        indices_per_triangle(w));
             e["indices_per_triangle"] = indices_per_triangle(w);
         }
         if (a.gltf.quantize) {
-            fmt::print("{:<12} quantization error: {}\n", "", quantize_summary(w));
+            fmt::print(human, "{:<12} quantization error: {}\n", "", quantize_summary(w));
             e["quantize_error"] = {{"max_m", w.quantize_max_error},
                                    {"max_normal_deg", w.quantize_max_normal_deg}};
         }

@@ -1,9 +1,11 @@
-// The main job: `cad2sg FILE [-o OUT]` converts a CAD file to glTF 2.0; `cad2sg FILE...`
-// converts several (--jobs at once), reported in order.
+// The main job: `cad2sg FILE [-o OUT]` converts a CAD file to glTF 2.0 (or STL, OBJ, PLY by
+// -o's extension); `cad2sg FILE...` converts several (--jobs at once), reported in order.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cctype>
+#include <iterator>
 #include <chrono>
 #include <condition_variable>
 #include <exception>
@@ -18,6 +20,7 @@
 #include <vector>
 
 #include "cad2sg/converters/gltf_writer.h"
+#include "cad2sg/converters/mesh_export.h"
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/importers/importer.h"
 #include "command.h"
@@ -30,9 +33,45 @@ struct MainArgs {
     std::string out;
     std::string json;
     unsigned jobs = 2;
+    bool allow_partial = false;
+    std::string units;  ///< STL/OBJ/PLY: output unit ("" = metres, as glTF)
+    std::string up;     ///< STL/OBJ/PLY: output up axis ("" = y, as glTF)
+    bool per_part = false;
     ImportOptions opt;
     GltfWriteOptions gltf;
+    MeshExportOptions mesh;
 };
+
+/// The output's kind by extension: glTF (.glb/.gltf) or a flat mesh format; anything else is
+/// a usage error (exit 64) raised before the import starts.
+std::optional<MeshFormat> output_format(const std::filesystem::path& out) {
+    std::string ext = out.extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".glb" || ext == ".gltf") return std::nullopt;
+    if (auto f = mesh_format_for(out)) return f;
+    throw UsageError(fmt::format("{}: unsupported output type '{}' (.glb, .gltf, .stl, .obj, .ply)",
+                                 out.string(), ext));
+}
+
+/// --units / --up / --per-part into MeshExportOptions; they apply to STL/OBJ/PLY only.
+void resolve_mesh_options(MainArgs& a, bool mesh_output) {
+    if (!mesh_output && (!a.units.empty() || !a.up.empty() || a.per_part))
+        throw UsageError("--units, --up and --per-part apply to .stl/.obj/.ply output (glTF is "
+                         "metres and Y up by definition)");
+    static const std::pair<const char*, double> kUnits[] = {
+        {"m", 1.0}, {"mm", 1000.0}, {"cm", 100.0}, {"in", 1.0 / 0.0254}, {"ft", 1.0 / 0.3048}};
+    if (!a.units.empty()) {
+        auto it = std::find_if(std::begin(kUnits), std::end(kUnits),
+                               [&](const auto& u) { return a.units == u.first; });
+        if (it == std::end(kUnits))
+            throw UsageError("--units " + a.units + ": expected m, mm, cm, in or ft");
+        a.mesh.unit_scale = it->second;
+    }
+    if (a.up == "z" || a.up == "Z") a.mesh.up = UpAxis::Z;
+    else if (a.up.empty() || a.up == "y" || a.up == "Y") a.mesh.up = UpAxis::Y;
+    else throw UsageError("--up " + a.up + ": expected y or z");
+    a.mesh.per_part = a.per_part;
+}
 
 /// One converted file: its JSON report, its human summary and its import warnings (printed
 /// by the caller, in file order).
@@ -64,6 +103,7 @@ Converted convert_one(const MainArgs& a, const std::string& file, const std::fil
         log_import_warnings(rep);
     else
         c.warnings = import_warning_lines(rep);
+    require_complete(file, s, rep, a.allow_partial);
     const SceneStats st = compute_stats(s);
     if (st.parts == 0 || st.triangles == 0)
         throw InputError(file, "no geometry to write (0 triangulated parts)");
@@ -71,8 +111,18 @@ Converted convert_one(const MainArgs& a, const std::string& file, const std::fil
         std::error_code ec;
         std::filesystem::create_directories(out.parent_path(), ec);
     }
-    const GltfWriteReport w = write_gltf(s, out, a.gltf);
+    const std::optional<MeshFormat> mesh_format = output_format(out);
+    GltfWriteReport w;
+    MeshExportReport mw;
+    if (mesh_format) {
+        mw = write_mesh_file(s, out, *mesh_format, a.mesh);
+        w.bytes = mw.bytes;
+        w.seconds = mw.seconds;
+    } else {
+        w = write_gltf(s, out, a.gltf);
+    }
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string dropped = dropped_summary(s, rep);
 
     std::string& h = c.summary;
     if (batch)
@@ -81,10 +131,16 @@ Converted convert_one(const MainArgs& a, const std::string& file, const std::fil
         h += fmt::format("{} -> {}\n", file, out.string());
     h += fmt::format("  {} parts ({} instanced), {} unique meshes, {} materials, {} triangles\n",
                      st.parts, st.instanced_parts, st.meshes, st.materials, st.triangles);
+    const std::string kind =
+        mesh_format ? fmt::format(" {}{}", to_string(*mesh_format),
+                                  mw.files.size() > 1 ? fmt::format(" in {} files", mw.files.size()) : "")
+                    : output_kind(a.gltf);
     h += fmt::format(
         "  output {}{}; read {:.2f} s, tessellate {:.2f} s, write {:.2f} s, total {:.2f} s\n",
-        human_bytes(w.bytes), output_kind(a.gltf),
-        rep.read_seconds, rep.tessellate_seconds, w.seconds, total);
+        human_bytes(w.bytes), kind, rep.read_seconds, rep.tessellate_seconds, w.seconds, total);
+    if (rep.format == "STEP" || rep.format == "IGES")
+        h += fmt::format("  tessellation: {}\n", deflection_summary(opt, rep));
+    if (!dropped.empty()) h += fmt::format("  dropped: {} (written anyway: --allow-partial)\n", dropped);
     if (rep.deviation_samples > 0)
         h += fmt::format("  tessellation deviation: {}\n", deviation_summary(rep));
     if (a.gltf.quantize) h += fmt::format("  quantization error: {}\n", quantize_summary(w));
@@ -99,6 +155,16 @@ Converted convert_one(const MainArgs& a, const std::string& file, const std::fil
     j["output_bytes"] = w.bytes;
     j["draco"] = a.gltf.draco;
     j["import"] = import_report_json(rep);
+    j["deflection"] = deflection_json(opt);
+    j["dropped"] = dropped.empty() ? nlohmann::json(nullptr) : nlohmann::json(dropped);
+    if (mesh_format) {
+        j["format"] = to_string(*mesh_format);
+        nlohmann::json files = nlohmann::json::array();
+        for (const auto& f : mw.files) files.push_back(f.string());
+        j["files"] = files;
+        j["written_triangles"] = mw.triangles;
+        j["written_vertices"] = mw.vertices;
+    }
     j["skipped"] = s.notes;
     j["seconds"] = {{"read", rep.read_seconds},
                     {"tessellate", rep.tessellate_seconds},
@@ -160,6 +226,9 @@ void convert_batch(const MainArgs& a, const std::vector<std::filesystem::path>& 
             } catch (const OutputError& e) {
                 r.error = e.what();
                 r.exit_code = 3;
+            } catch (const IncompleteGeometryError& e) {
+                r.error = e.what();
+                r.exit_code = 5;
             } catch (const Error& e) {
                 r.error = e.what();
                 r.exit_code = 2;
@@ -233,8 +302,14 @@ std::function<int()> setup_main_job(CLI::App& app) {
                    "into the directory -o names; a file that fails is reported and the others "
                    "go on");
     app.add_option("-o,--output", a->out,
-                   "Output .glb or .gltf (default: FILE with .glb, beside it); with several "
-                   "files, a directory");
+                   "Output .glb or .gltf (default: FILE with .glb, beside it), or .stl "
+                   "(binary), .obj (+ .mtl, one object per part) or .ply (binary, coloured); "
+                   "with several files, a directory");
+    app.add_option("--units", a->units,
+                   "STL/OBJ/PLY output unit: m (default, as glTF), mm, cm, in, ft");
+    app.add_option("--up", a->up, "STL/OBJ/PLY up axis: y (default, as glTF) or z (as CAD)");
+    app.add_flag("--per-part", a->per_part,
+                 "STL/OBJ/PLY: one file per part instance (OUT_NNNN_NAME.ext beside OUT)");
     app.add_option("--json", a->json,
                    "Write the summary as JSON to this file ('-' for stdout); with several files, "
                    "{\"files\": [...]}");
@@ -245,7 +320,7 @@ std::function<int()> setup_main_job(CLI::App& app) {
         ->default_val(2)
         ->check(CLI::Range(1, 64));
     add_draco_options(app, a->gltf, "Compress meshes with KHR_draco_mesh_compression");
-    add_import_options(app, a->opt);
+    add_import_options(app, a->opt, &a->allow_partial);
 
     return [a, &app]() -> int {
         if (a->files.empty()) {
@@ -253,6 +328,7 @@ std::function<int()> setup_main_job(CLI::App& app) {
             return 64;
         }
         finish_import_options(a->opt, app);
+        a->gltf.generator = "cad2sg " CAD2SG_VERSION;
         // With `--json -` stdout carries only the JSON; the human summary goes to stderr.
         std::FILE* human = a->json == "-" ? stderr : stdout;
         if (a->files.size() == 1) {
@@ -261,6 +337,7 @@ std::function<int()> setup_main_job(CLI::App& app) {
             if (out.empty()) out = std::filesystem::path(file).replace_extension(".glb");
             if (std::filesystem::weakly_canonical(out) == std::filesystem::weakly_canonical(file))
                 throw UsageError("output " + out.string() + " would overwrite the input");
+            resolve_mesh_options(*a, output_format(out).has_value());
             const Converted c = convert_one(*a, file, out, false, true);
             std::fputs(c.summary.c_str(), human);
             if (!a->json.empty()) write_json(a->json, c.json);
@@ -268,6 +345,7 @@ std::function<int()> setup_main_job(CLI::App& app) {
         }
 
         // Batch: every file, reported in order; failures are reported and counted, not fatal.
+        resolve_mesh_options(*a, false);
         const auto outs = batch_outputs(a->files, a->out);
         const auto t0 = std::chrono::steady_clock::now();
         const size_t n = a->files.size();

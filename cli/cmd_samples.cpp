@@ -30,6 +30,7 @@ struct SamplesArgs {
     bool list = false;
     bool describe = false;
     bool json = false;
+    std::string json_out;  ///< "-" = stdout, else a file (with --json)
     bool quiet_progress = false;
 };
 
@@ -78,7 +79,7 @@ int run_list(const SamplesArgs& a) {
                        at_one.parts, s.description);
         }
     }
-    if (a.json) std::cout << arr.dump(2) << "\n";
+    if (a.json) write_json(a.json_out, arr);
     return 0;
 }
 
@@ -155,7 +156,7 @@ int run_describe(const SamplesArgs& a, double scale) {
     else j["depth_complexity"] = nullptr;
 
     if (a.json) {
-        std::cout << j.dump(2) << "\n";
+        write_json(a.json_out, j);
         return 0;
     }
     fmt::print("sample        {} (scale {:g}, seed {})\n", a.name, scale, a.seed);
@@ -188,7 +189,7 @@ int run_samples(SamplesArgs& a) {
         nlohmann::json files = nlohmann::json::array();
         for (const auto& f : res.files) files.push_back(f.string());
         j["files"] = files;
-        std::cout << j.dump(2) << "\n";
+        write_json(a.json_out, j);
     } else {
         spdlog::info("{}: {} parts ({} unique, depth {}), {} in {:.2f} s", a.out, res.counts.parts,
                      res.counts.unique_parts, res.counts.depth, human_bytes(res.step_bytes), res.seconds);
@@ -211,9 +212,19 @@ const bool registered = register_command(
                      "also the designed counts at --scale/--seed");
         cmd.add_flag("--describe", a->describe,
                      "Generate (to -o or a temporary file), import, and print parts, unique parts, depth, triangles");
-        cmd.add_flag("--json", a->json, "Print JSON instead of text");
+        cmd.add_option("--json", a->json_out,
+                       "JSON instead of text: on stdout, or into the file given")
+            ->expected(0, 1);
         cmd.add_flag("--no-progress", a->quiet_progress, "No progress display");
         return [a, &cmd]() -> int {
+            a->json = cmd.count("--json") > 0;
+            if (a->json && a->json_out.empty()) a->json_out = "-";
+            // "samples --json city": the word after --json was the sample's name.
+            if (a->json && a->name.empty() && a->json_out != "-" &&
+                a->json_out.find_first_of("./") == std::string::npos) {
+                a->name = a->json_out;
+                a->json_out = "-";
+            }
             if (cmd.count("--scale") && !(a->scale > 0.0 && std::isfinite(a->scale)))
                 throw UsageError(fmt::format("--scale must be a number > 0 (got {})", a->scale));
             return run_samples(*a);

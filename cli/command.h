@@ -7,6 +7,7 @@
 #include <functional>
 #include <string>
 
+#include "cad2sg/graph/errors.h"
 #include "cad2sg/graph/progress.h"
 #include "cad2sg/graph/scene.h"
 
@@ -38,6 +39,15 @@ void write_json(const std::string& path, const nlohmann::json& j);
 }  // namespace cad2sg::cli
 
 namespace cad2sg {
+/// The input was read but part of its geometry could not be tessellated (faces or whole parts
+/// left without triangles, a mesher stopped at its deadline): writing the rest would silently
+/// drop geometry. main() maps it to exit code 5; `--allow-partial` writes the rest instead.
+/// A CLI policy (the importers report what they dropped and throw nothing), so it lives here.
+class IncompleteGeometryError : public InputError {
+public:
+    using InputError::InputError;
+};
+
 struct ImportOptions;
 struct ImportReport;
 struct GltfWriteOptions;
@@ -46,12 +56,29 @@ struct GltfWriteReport;
 
 namespace cad2sg::cli {
 /// Adds the import options (--deflection, --angular, --relative, --strict, --obj-groups,
-/// --threads) to a command. `opt` must outlive parsing.
-void add_import_options(CLI::App& cmd, ImportOptions& opt);
+/// --threads) to a command. `opt` must outlive parsing. With `allow_partial`, also
+/// --allow-partial (see require_complete).
+void add_import_options(CLI::App& cmd, ImportOptions& opt, bool* allow_partial = nullptr);
 /// Resolves option defaults after parsing (relative/absolute deflection).
 void finish_import_options(ImportOptions& opt, const CLI::App& cmd);
 /// Adds --draco and its quantization/speed options (main job and convert).
 void add_draco_options(CLI::App& cmd, GltfWriteOptions& gltf, const std::string& draco_help);
+/// What the import left out: "3 parts and 47 of 276 faces untessellated", or "" when every
+/// face of every part has triangles. Read from the scene's notes (untriangulated_parts,
+/// untriangulated_faces, tessellation_abandoned) and the report's face count.
+std::string dropped_summary(const Scene& s, const ImportReport& r);
+/// Honest defaults: throws IncompleteGeometryError (exit 5) naming `file` and what was dropped
+/// unless `allow_partial` or nothing was dropped.
+void require_complete(const std::string& file, const Scene& s, const ImportReport& r,
+                      bool allow_partial);
+/// "relative 0.001 of each part's box diagonal, angular 20 deg" or "absolute 0.05 mm, ...":
+/// which tessellation mode a run used (the unit is the file's, known after reading).
+std::string deflection_summary(const ImportOptions& opt, const ImportReport& r);
+nlohmann::json deflection_json(const ImportOptions& opt);
+/// The file's length unit in one spelling ("millimetre", "inch", ...) whatever the file wrote
+/// ("MILLIMETRE", "mm", ".MILLI..METRE."): named from the scale to metres when it is a known
+/// unit, else the declared text in lower case.
+std::string unit_name(const ImportReport& r);
 /// Logs an import's warnings (grouped) at warning level.
 void log_import_warnings(const ImportReport& r);
 /// The lines log_import_warnings logs: the first 10 warnings and "... and N more".

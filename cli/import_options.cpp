@@ -1,6 +1,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cctype>
+#include <cmath>
+
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/converters/gltf_writer.h"
 #include "cad2sg/importers/importer.h"
@@ -8,7 +11,11 @@
 
 namespace cad2sg::cli {
 
-void add_import_options(CLI::App& cmd, ImportOptions& opt) {
+void add_import_options(CLI::App& cmd, ImportOptions& opt, bool* allow_partial) {
+    if (allow_partial)
+        cmd.add_flag("--allow-partial", *allow_partial,
+                     "Write the output even when some faces or parts could not be tessellated "
+                     "(by default such a run fails with exit code 5 and writes nothing)");
     cmd.add_option("--deflection", opt.linear_deflection,
                    "Linear tessellation deflection: absolute in model units, or with --relative a "
                    "fraction of each part's size (default: relative 0.001)")
@@ -116,10 +123,70 @@ std::string quantize_summary(const GltfWriteReport& w) {
                        w.quantize_max_normal_deg);
 }
 
+std::string unit_name(const ImportReport& r) {
+    static const std::pair<double, const char*> kUnits[] = {
+        {1.0, "metre"},        {1e-3, "millimetre"}, {1e-2, "centimetre"}, {1e-1, "decimetre"},
+        {1e-6, "micrometre"},  {1e3, "kilometre"},   {0.0254, "inch"},     {0.3048, "foot"},
+        {0.9144, "yard"},      {1609.344, "mile"},   {2.54e-5, "mil"},     {1e-9, "nanometre"}};
+    if (r.unit.empty()) return {};
+    if (r.unit.find("assumed") != std::string::npos) return r.unit;  // OBJ: no declared unit
+    for (const auto& [scale, name] : kUnits)
+        if (std::abs(r.unit_to_metre - scale) <= 1e-9 * scale) return name;
+    std::string u = r.unit;
+    for (char& c : u) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return u;
+}
+
+std::string dropped_summary(const Scene& s, const ImportReport& r) {
+    auto note = [&](const char* k) -> int64_t {
+        auto it = s.notes.find(k);
+        return it == s.notes.end() ? 0 : it->second;
+    };
+    const int64_t parts = note("untriangulated_parts") + note("tessellation_abandoned");
+    const int64_t faces = note("untriangulated_faces");
+    if (parts == 0 && faces == 0) return {};
+    std::string out;
+    if (parts) out = fmt::format("{} part(s)", parts);
+    if (faces) {
+        auto it = r.counts.find("faces");
+        const std::string of = it != r.counts.end() ? fmt::format(" of {}", it->second) : "";
+        out += fmt::format("{}{}{} face(s)", out.empty() ? "" : " and ", faces, of);
+    }
+    return out + " untessellated";
+}
+
+void require_complete(const std::string& file, const Scene& s, const ImportReport& r,
+                      bool allow_partial) {
+    if (allow_partial) return;
+    const std::string dropped = dropped_summary(s, r);
+    if (dropped.empty()) return;
+    throw IncompleteGeometryError(
+        file, dropped + "; nothing written (--allow-partial writes the rest; a coarser "
+                        "--deflection or --shape-healing 1 may mesh them)");
+}
+
+std::string deflection_summary(const ImportOptions& opt, const ImportReport& r) {
+    if (opt.relative)
+        return fmt::format("relative deflection {:g} of each part's box diagonal, angular {:g} deg",
+                           opt.linear_deflection, opt.angular_deflection_deg);
+    const std::string u = unit_name(r);
+    return fmt::format("absolute deflection {:g} {} (model units; --relative for a fraction of "
+                       "part size), angular {:g} deg",
+                       opt.linear_deflection, u.empty() ? "model units" : u,
+                       opt.angular_deflection_deg);
+}
+
+nlohmann::json deflection_json(const ImportOptions& opt) {
+    return {{"mode", opt.relative ? "relative" : "absolute"},
+            {"linear", opt.linear_deflection},
+            {"angular_deg", opt.angular_deflection_deg}};
+}
+
 nlohmann::json import_report_json(const ImportReport& r) {
     nlohmann::json j;
     j["format"] = r.format;
-    j["unit"] = r.unit;
+    j["unit"] = unit_name(r);
+    j["unit_declared"] = r.unit;
     j["unit_to_metre"] = r.unit_to_metre;
     j["warnings"] = r.warnings;
     j["counts"] = r.counts;

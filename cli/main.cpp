@@ -1,11 +1,15 @@
 // cad2sg: main() builds the CLI from the registered commands and maps typed exceptions to
 // exit codes with one clear line on stderr.
-//   0 ok, 1 internal error, 2 bad input file, 3 cannot write output, 64 usage error.
+//   0 ok, 1 internal error, 2 bad input file, 3 cannot write output, 4 no display/GL,
+//   5 geometry left untessellated (without --allow-partial), 64 usage error.
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <string_view>
 
 #include "cad2sg/graph/errors.h"
 #include "command.h"
@@ -14,6 +18,47 @@ namespace cad2sg::cli {
 // The main job (`cad2sg FILE ...`), defined in cmd_export.cpp.
 std::function<int()> setup_main_job(CLI::App& app);
 }  // namespace cad2sg::cli
+
+namespace {
+
+/// Levenshtein distance (two rows; the names are short).
+size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+        cur[0] = i;
+        for (size_t j = 1; j <= b.size(); ++j)
+            cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+        std::swap(prev, cur);
+    }
+    return prev[b.size()];
+}
+
+/// The first positional word when it is not a file but looks like a mistyped command
+/// ("sample" for "samples"): the command it probably meant, else "".
+std::string mistyped_command(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string_view w = argv[i];
+        if (w.starts_with('-')) continue;
+        if (w.find_first_of("./\\") != std::string_view::npos) return {};
+        std::error_code ec;
+        if (std::filesystem::exists(std::filesystem::path(argv[i]), ec)) return {};
+        std::string best;
+        size_t best_d = 3;  // at most two edits away
+        for (const auto& c : cad2sg::cli::commands()) {
+            if (c.name == w) return {};
+            const size_t d = edit_distance(w, c.name);
+            if (d < best_d) {
+                best_d = d;
+                best = c.name;
+            }
+        }
+        return best;
+    }
+    return {};
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
     using namespace cad2sg;
@@ -27,7 +72,7 @@ int main(int argc, char** argv) {
         "restructuring, rendering and culling studies.\n\n"
         "Main job: cad2sg FILE [-o OUT.glb] converts FILE to glTF with one node per part instance.",
         "cad2sg"};
-    app.set_version_flag("--version", std::string("cad2sg 0.1.0"));
+    app.set_version_flag("--version", std::string("cad2sg " CAD2SG_VERSION));
     bool verbose = false, quiet = false;
     app.add_flag("-v,--verbose", verbose, "More log output")->trigger_on_parse();
     app.add_flag("-q,--quiet", quiet, "Only errors on stderr");
@@ -41,6 +86,14 @@ int main(int argc, char** argv) {
     }
     std::function<int()> main_job = cli::setup_main_job(app);
 
+    if (const std::string meant = mistyped_command(argc, argv); !meant.empty()) {
+        std::string word;
+        for (int i = 1; i < argc && word.empty(); ++i)
+            if (argv[i][0] != '-') word = argv[i];
+        spdlog::error("'{}' is neither a command nor a file; did you mean `{}`? (cad2sg --help "
+                      "lists the commands)", word, meant);
+        return 64;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -57,6 +110,9 @@ int main(int argc, char** argv) {
     } catch (const UsageError& e) {
         spdlog::error("{}", e.what());
         return 64;
+    } catch (const IncompleteGeometryError& e) {
+        spdlog::error("{}", e.what());
+        return 5;
     } catch (const InputError& e) {
         spdlog::error("{}", e.what());
         return 2;

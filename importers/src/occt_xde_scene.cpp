@@ -203,6 +203,7 @@ struct UniqueShape {
     std::vector<int32_t> face_material;  ///< per face in TopExp order; -1 = the part color
     size_t face_count = 0;
     bool serial = false;           ///< shares faces with another unique shape: mesh alone
+    std::string name;              ///< the first instance's part name (for warnings)
 
     // Results of tessellation (worker thread):
     std::vector<glm::dvec3> positions;  ///< document units, part frame
@@ -608,8 +609,8 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
                 u.timed_out = true;
                 u.untriangulated_faces = u.face_count;
                 ++abandoned;
-                spdlog::warn("tessellation of a part ({} faces) did not stop; abandoned it",
-                             u.face_count);
+                spdlog::warn("tessellation of part '{}' ({} faces) did not stop; abandoned it",
+                             u.name, u.face_count);
             } else {
                 ++k;
                 continue;
@@ -920,6 +921,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
             u.shape = shape.Located(TopLoc_Location());
             if (healed) u.shape = healed->apply(u.shape);
             u.definition = def;
+            u.name = n.name;
             it = unique_of.emplace(key, static_cast<int32_t>(uniques.size())).first;
             uniques.push_back(std::move(u));
         }
@@ -984,6 +986,34 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
         return uniques[a].face_count > uniques[b].face_count;
     });
+    if (!eff.relative && opt.linear_deflection > 0.0 && !uniques.empty()) {
+        // An absolute deflection far finer than the relative default costs triangles and
+        // time in proportion: a chord of length h on radius R strays h^2 / 8R, so triangles
+        // per area grow as 1 / deflection. Estimated before meshing, over the part sizes
+        // (face-weighted), so the user can stop a run that would take minutes.
+        const double abs_doc = opt.linear_deflection * units.model_unit_in_doc_units;
+        double weighted = 0.0, faces = 0.0;
+        for (const UniqueShape& u : uniques) {
+            Bnd_Box box;
+            BRepBndLib::Add(u.shape, box, false);
+            if (box.IsVoid()) continue;
+            const double diag = std::sqrt(box.SquareExtent());
+            if (!(diag > 0.0) || !std::isfinite(diag)) continue;
+            weighted += double(u.face_count) * (0.001 * diag / abs_doc);
+            faces += double(u.face_count);
+        }
+        // A finer angular deflection than the default 20 deg adds about in proportion
+        // (segments per arc grow as 1 / angle).
+        const double factor = (faces > 0.0 ? std::max(weighted / faces, 1.0) : 1.0) *
+                              std::max(1.0, 20.0 / opt.angular_deflection_deg);
+        report.counts["absolute_deflection_triangle_factor"] = std::llround(factor);
+        if (factor >= 4.0)
+            spdlog::warn("absolute --deflection {:g} (file units) is about {:.0f}x finer than the "
+                         "relative default (0.001 of each part's size, 20 deg) on this model: expect "
+                         "roughly {:.0f}x the triangles and meshing time; --relative "
+                         "--deflection F gives a size-relative value",
+                         opt.linear_deflection, factor, factor);
+    }
     const unsigned threads = import_threads(opt);
     size_t done = 0;
     auto on_done = [&] {
@@ -1072,10 +1102,11 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         report.deviation_max = std::max(report.deviation_max, u.deviation.max * to_m);
         deviation_sum_sq += u.deviation.sum_sq * to_m * to_m;
         report.deviation_samples += u.deviation.samples;
-        if (u.failed) report.warn(fmt::format("tessellation failed for a part: {}", u.failure));
+        if (u.failed)
+            report.warn(fmt::format("tessellation failed for part '{}': {}", u.name, u.failure));
         if (u.timed_out) {
             ++report.counts["tessellation_timeouts"];
-            report.warn(fmt::format("tessellation of a part stopped after {:.0f} s; {}",
+            report.warn(fmt::format("tessellation of part '{}' stopped after {:.0f} s; {}", u.name,
                                     tessellation_timeout_seconds(),
                                     u.untriangulated_faces == 0
                                         ? fmt::format("meshed {}x coarser instead", u.coarsen)

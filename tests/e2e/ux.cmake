@@ -1,0 +1,32 @@
+# What a new user touches first (issue 18): `cad2sg render`, STL/OBJ/PLY exports read back
+# by Assimp, `info --tree`, honest defaults (exit 5), did-you-mean, --version, `--json -`,
+# and the README's examples. Variables: CAD2SG_E2E_OUT, CAD2SG_CORPUS_DIR, PYTHON3.
+set(_ux_py ${PROJECT_SOURCE_DIR}/tests/scripts/ux_check.py)
+set(_ux_out ${CAD2SG_E2E_OUT}/ux)
+set(_ux_as1 ${CAD2SG_CORPUS_DIR}/step/as1-oc-214-mat.stp)
+set(_ux_gearbox ${PROJECT_SOURCE_DIR}/samples/data/gearbox.step)
+
+function(cad2sg_ux_test name)
+  add_test(NAME ux_${name} COMMAND ${PYTHON3} ${_ux_py} ${ARGN})
+  set_tests_properties(ux_${name} PROPERTIES LABELS "e2e;ux" TIMEOUT 300)
+endfunction()
+
+if(TARGET cad2sg::render)
+  cad2sg_ux_test(render_as1 render $<TARGET_FILE:cad2sg> ${_ux_as1} ${_ux_out}/render)
+endif()
+find_program(CAD2SG_ASSIMP assimp)
+if(CAD2SG_ASSIMP)
+  cad2sg_ux_test(export_as1 export $<TARGET_FILE:cad2sg> ${_ux_as1} ${_ux_out}/export-as1)
+  cad2sg_ux_test(export_gearbox export $<TARGET_FILE:cad2sg> ${_ux_gearbox} ${_ux_out}/export-gearbox)
+endif()
+cad2sg_ux_test(tree_as1 tree $<TARGET_FILE:cad2sg> ${_ux_as1} ${_ux_out}/tree-as1)
+cad2sg_ux_test(cli cli $<TARGET_FILE:cad2sg> ${_ux_gearbox} ${_ux_out}/cli)
+# BRepMesh never returns on this spring: the watchdog abandons a part (6 s deadline here).
+cad2sg_ux_test(partial_spring partial $<TARGET_FILE:cad2sg> ${CAD2SG_CORPUS_DIR}/iges/bug22869_Spring.igs
+               ${_ux_out}/partial)
+set_tests_properties(ux_partial_spring PROPERTIES ENVIRONMENT "CAD2SG_TESSELLATION_TIMEOUT=6")
+if(TARGET cad2sg::samples)
+  cad2sg_ux_test(readme_examples readme $<TARGET_FILE:cad2sg> ${PROJECT_SOURCE_DIR}/README.md
+                 ${CAD2SG_CORPUS_DIR} ${_ux_out}/readme)
+  set_tests_properties(ux_readme_examples PROPERTIES TIMEOUT 900 LABELS "e2e;ux;readme")
+endif()
