@@ -1,9 +1,10 @@
-// Wavefront OBJ + MTL: one `o` object per part instance (its node name), `usemtl` per
+// Wavefront OBJ + MTL: one `o` object per part instance (its node name, made unique), `usemtl` per
 // primitive, positions and normals (when the mesh has them) in output coordinates, faces
 // with 1-based absolute indices. Materials: Kd (base colour, linear as glTF), d (opacity).
 #include <fmt/format.h>
 
 #include <iterator>
+#include <unordered_map>
 
 #include "mesh_export_internal.h"
 
@@ -26,10 +27,17 @@ void write_obj(const Scene& s, const std::vector<PartInstance>& parts, Sink& out
     fmt::format_to(std::back_inserter(b), "# cad2sg OBJ export: {} part instances\n", parts.size());
     if (!mtl_name.empty()) fmt::format_to(std::back_inserter(b), "mtllib {}\n", mtl_name);
     size_t base = 1;
+    // Readers (Assimp, Blender) merge objects of one name: repeated part names get "#N".
+    std::unordered_map<std::string, size_t> seen;
     for (const PartInstance& p : parts) {
         const Mesh& m = s.meshes[size_t(s.mesh[p.node])];
         const bool normals = m.normals.size() == m.positions.size();
-        fmt::format_to(std::back_inserter(b), "o {}\n", obj_name(s.name[p.node]));
+        const std::string name = obj_name(s.name[p.node]);
+        const size_t k = ++seen[name];
+        if (k == 1)
+            fmt::format_to(std::back_inserter(b), "o {}\n", name);
+        else
+            fmt::format_to(std::back_inserter(b), "o {}#{}\n", name, k);
         for (const glm::vec3& v : m.positions) {
             const glm::dvec3 q(p.to_out * glm::dvec4(glm::dvec3(v), 1.0));
             fmt::format_to(std::back_inserter(b), "v {:.9g} {:.9g} {:.9g}\n", q.x, q.y, q.z);

@@ -12,7 +12,9 @@
 // * Skipped: invisible items (XCAFDoc_ColorTool::IsVisible false on the instance or its
 //   definition) -> notes["invisible_items"]; assemblies without components ->
 //   notes["empty_assemblies"]; parts whose shape gives no triangle -> kept as a Transform node
-//   (the Scene gives Geometry nodes a mesh) and counted in notes["untriangulated_parts"].
+//   (the Scene gives Geometry nodes a mesh) and counted in notes["untriangulated_parts"]
+//   (it had faces), notes["parts_without_faces"] (wires, points) or
+//   notes["parts_without_shape"] (a product without a shape): only the first loses geometry.
 // * Sharing: a part shape used by several instances is tessellated once (key: its TShape and
 //   orientation) and its Mesh referenced by every instance.
 // * Colors, most specific first: a face's own color (a sub-shape label of the part: face,
@@ -905,7 +907,7 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
         if (shape.IsNull()) {
             n.kind = NodeKind::Transform;
             n.local = local;
-            ++notes["untriangulated_parts"];
+            ++notes["parts_without_shape"];  // nothing to tessellate, nothing lost
             nodes.push_back(std::move(n));
             continue;
         }
@@ -989,23 +991,35 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
     if (!eff.relative && opt.linear_deflection > 0.0 && !uniques.empty()) {
         // An absolute deflection far finer than the relative default costs triangles and
         // time in proportion: a chord of length h on radius R strays h^2 / 8R, so triangles
-        // per area grow as 1 / deflection. Estimated before meshing, over the part sizes
-        // (face-weighted), so the user can stop a run that would take minutes.
+        // per area grow as 1 / deflection. Estimated before meshing, over the part sizes,
+        // so the user can stop a run that would take minutes.
         const double abs_doc = opt.linear_deflection * units.model_unit_in_doc_units;
-        double weighted = 0.0, faces = 0.0;
+        // Face-weighted median of the per-part ratio: robust to a few parts whose boxes are
+        // loose (B-spline poles, stray construction geometry).
+        std::vector<std::pair<double, double>> ratio_faces;
+        double faces = 0.0;
         for (const UniqueShape& u : uniques) {
             Bnd_Box box;
             BRepBndLib::Add(u.shape, box, false);
-            if (box.IsVoid()) continue;
+            if (box.IsVoid() || box.IsOpen()) continue;
             const double diag = std::sqrt(box.SquareExtent());
             if (!(diag > 0.0) || !std::isfinite(diag)) continue;
-            weighted += double(u.face_count) * (0.001 * diag / abs_doc);
-            faces += double(u.face_count);
+            ratio_faces.emplace_back(0.001 * diag / abs_doc, double(std::max<size_t>(u.face_count, 1)));
+            faces += ratio_faces.back().second;
+        }
+        std::sort(ratio_faces.begin(), ratio_faces.end());
+        double median = 1.0, acc = 0.0;
+        for (const auto& [r, f] : ratio_faces) {
+            acc += f;
+            if (acc >= 0.5 * faces) {
+                median = r;
+                break;
+            }
         }
         // A finer angular deflection than the default 20 deg adds about in proportion
         // (segments per arc grow as 1 / angle).
-        const double factor = (faces > 0.0 ? std::max(weighted / faces, 1.0) : 1.0) *
-                              std::max(1.0, 20.0 / opt.angular_deflection_deg);
+        const double factor =
+            std::max(median, 1.0) * std::max(1.0, 20.0 / opt.angular_deflection_deg);
         report.counts["absolute_deflection_triangle_factor"] = std::llround(factor);
         if (factor >= 4.0)
             spdlog::warn("absolute --deflection {:g} (file units) is about {:.0f}x finer than the "
@@ -1134,7 +1148,9 @@ Scene build_scene_from_xde(const Handle(TDocStd_Document)& doc, const XdeUnits& 
             if (slot < 0) has_part_slot = true; else only_part_slot = false;
         }
         if (!has_triangles) {
-            ++notes["untriangulated_parts"];
+            // A part of wires or points only has nothing to tessellate: counted apart, so
+            // that "untriangulated" means surface geometry lost.
+            ++notes[u.face_count == 0 ? "parts_without_faces" : "untriangulated_parts"];
             built[i] = static_cast<int32_t>(builder.add_node(
                 parent, NodeKind::Transform, n.name, to_metres(n.local, to_m), -1, n.path));
             continue;

@@ -96,21 +96,27 @@ Extent model_extent(const Image& img) {
     return e;
 }
 
-/// Pixels that are neither the background of their row nor equal to a neighbour: a rough
-/// count of anti-aliased (blended) pixels.
-int64_t blended_pixels(const Image& img) {
-    int64_t n = 0;
-    for (int y = 1; y + 1 < img.height; ++y)
-        for (int x = 1; x + 1 < img.width; ++x) {
-            const uint8_t* p = &img.rgba[(size_t(y) * img.width + x) * 4];
-            const uint8_t* l = p - 4;
-            const uint8_t* r = p + 4;
-            bool between = true;
-            for (int c = 0; c < 3; ++c)
-                between &= (p[c] > std::min(l[c], r[c]) + 2) && (p[c] + 2 < std::max(l[c], r[c]));
-            n += between;
-        }
-    return n;
+/// `img` averaged over k x k blocks (a supersampled reference when rendered k times larger).
+Image downsample(const Image& img, int k) {
+    Image out{img.width / k, img.height / k, {}};
+    out.rgba.resize(size_t(out.width) * out.height * 4);
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (int c = 0; c < 4; ++c) {
+                int sum = 0;
+                for (int j = 0; j < k; ++j)
+                    for (int i = 0; i < k; ++i)
+                        sum += img.rgba[((size_t(y) * k + j) * img.width + size_t(x) * k + i) * 4 + c];
+                out.rgba[(size_t(y) * out.width + x) * 4 + c] = uint8_t((sum + k * k / 2) / (k * k));
+            }
+    return out;
+}
+
+/// Sum of absolute channel differences.
+int64_t abs_difference(const Image& a, const Image& b) {
+    int64_t d = 0;
+    for (size_t i = 0; i < a.rgba.size() && i < b.rgba.size(); ++i) d += std::abs(int(a.rgba[i]) - int(b.rgba[i]));
+    return d;
 }
 
 }  // namespace
@@ -234,18 +240,29 @@ TEST_F(PictureTest, ModelFillsTheImageOnItsTighterAxis) {
     EXPECT_NEAR(e.x0, o.width - 1 - e.x1, 3);
 }
 
-TEST_F(PictureTest, MultisamplingBlendsEdgePixels) {
+// Against a 4x4 supersampled reference (rendered 4x larger without MSAA, box-filtered), the
+// multisampled picture is much closer than the aliased one: its edges are anti-aliased.
+TEST_F(PictureTest, MultisamplingApproachesASupersampledReference) {
     const Scene s = picture_scene();
     PictureOptions o;
-    o.width = 240;
-    o.height = 180;
+    o.width = 160;
+    o.height = 120;
     o.samples = 1;
+    o.background_bottom = o.background_top;
     PictureRenderer aliased(s, o);
     o.samples = 8;
     PictureRenderer smooth(s, o);
     ASSERT_GT(smooth.samples(), 1) << "the GL offers no multisampling";
-    EXPECT_GT(blended_pixels(smooth.render(ViewPreset::Iso)),
-              blended_pixels(aliased.render(ViewPreset::Iso)) + 50);
+    PictureOptions big = o;
+    big.width *= 4;
+    big.height *= 4;
+    big.samples = 1;
+    PictureRenderer large(s, big);
+    const Image ref = downsample(large.render(ViewPreset::Iso), 4);
+    const int64_t e_aliased = abs_difference(aliased.render(ViewPreset::Iso), ref);
+    const int64_t e_smooth = abs_difference(smooth.render(ViewPreset::Iso), ref);
+    EXPECT_LT(double(e_smooth), 0.6 * double(e_aliased))
+        << "MSAA " << e_smooth << ", aliased " << e_aliased << " from the reference";
 }
 
 TEST_F(PictureTest, JpegAndPngByExtensionOthersRefused) {

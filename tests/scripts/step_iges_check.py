@@ -199,8 +199,9 @@ def check_mesher(cad2sg, path, out, min_remeshes):
     counts = {}
     for algo in ("delabella", "watson"):
         report = f"{out}-{algo}.json"
+        # --allow-partial: this test counts the faces each mesher leaves bare itself.
         p, secs = run([cad2sg, path, "-o", f"{out}-{algo}.glb", "--json", report,
-                       "--mesh-algo", algo])
+                       "--mesh-algo", algo, "--allow-partial"])
         if p.returncode != 0:
             fail(f"--mesh-algo {algo} exited {p.returncode}: {p.stderr.strip()[-300:]}")
         c = json.load(open(report))["import"]["counts"]
@@ -230,7 +231,8 @@ def check_deviation(cad2sg, path, out, deflection):
     for algo in ("delabella", "watson"):
         report = f"{out}-{algo}.json"
         p, secs = run([cad2sg, path, "-o", f"{out}-{algo}.glb", "--json", report,
-                       "--deflection", str(deflection), "--measure-deviation", "--mesh-algo", algo])
+                       "--deflection", str(deflection), "--measure-deviation", "--mesh-algo", algo,
+                       "--allow-partial"])
         if p.returncode != 0:
             fail(f"--mesh-algo {algo} exited {p.returncode}: {p.stderr.strip()[-300:]}")
         i = json.load(open(report))["import"]

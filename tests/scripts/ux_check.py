@@ -357,9 +357,9 @@ def cmd_cli(cad2sg, inp, out):
     code, so, se = run([cad2sg, inp, "-o", os.path.join(out, "d.glb")])
     if "relative deflection 0.001" not in so:
         fail(f"default run does not say its deflection mode: {so!r}")
-    code, so, se = run([cad2sg, inp, "-o", os.path.join(out, "d.glb"), "--deflection", "0.001"])
+    code, so, se = run([cad2sg, inp, "-o", os.path.join(out, "d.glb"), "--deflection", "0.04"])
     expect(code, 0, "absolute deflection", se)
-    if "absolute deflection 0.001" not in so:
+    if "absolute deflection 0.04" not in so:
         fail(f"--deflection without --relative does not say 'absolute': {so!r}")
     if "finer than the relative default" not in se:
         fail(f"a fine absolute deflection gives no warning: {se!r}")
