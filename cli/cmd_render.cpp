@@ -111,6 +111,7 @@ int run_render(RenderArgs& a, CLI::App& cmd) {
     nlohmann::json pictures = nlohmann::json::array();
     double t_setup = 0.0, t_render = 0.0;
     int samples = 1;
+    bool supersampled = false;
     size_t edges = 0;
     try {
         const auto ts = Clock::now();
@@ -119,6 +120,7 @@ int run_render(RenderArgs& a, CLI::App& cmd) {
         auto ctx = render::create_headless_context(ho);
         render::PictureRenderer pr(scene, po);
         samples = pr.samples();
+        supersampled = pr.supersampled();
         edges = pr.edge_count();
         t_setup = seconds_since(ts);
         const ProgressFn progress = make_progress(true);
@@ -146,8 +148,9 @@ int run_render(RenderArgs& a, CLI::App& cmd) {
     for (size_t k = 0; k < outs.size(); ++k)
         names += (k ? ", " : "") + outs[k].string();
     fmt::print(human, "{} -> {}\n", a.file, names);
-    fmt::print(human, "  {}x{}, {}x MSAA{}; {} parts, {} triangles\n", po.width, po.height,
-               samples, a.edges ? fmt::format(", {} feature/silhouette edges", edges) : "",
+    fmt::print(human, "  {}x{}, {}{}; {} parts, {} triangles\n", po.width, po.height,
+               supersampled ? std::string("2x2 supersampling") : fmt::format("{}x MSAA", samples),
+               a.edges ? fmt::format(", {} feature/silhouette edges", edges) : "",
                st.parts, st.triangles);
     if (!a.file.starts_with("synthetic:")) {
         fmt::print(human, "  tessellation: {}\n", deflection_summary(a.opt, rep));
@@ -163,6 +166,7 @@ int run_render(RenderArgs& a, CLI::App& cmd) {
         j["width"] = po.width;
         j["height"] = po.height;
         j["samples"] = samples;
+        j["antialiasing"] = supersampled ? "supersampling" : (samples > 1 ? "msaa" : "none");
         j["edges"] = a.edges ? nlohmann::json(edges) : nlohmann::json(nullptr);
         if (!a.file.starts_with("synthetic:")) {
             j["import"] = import_report_json(rep);

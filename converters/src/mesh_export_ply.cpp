@@ -6,7 +6,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include "mesh_export_internal.h"
 
@@ -44,6 +47,7 @@ void write_ply(const Scene& s, const std::vector<PartInstance>& parts, Sink& out
                          "element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
                          parts.size(), nv, nf));
     size_t r = 0;
+    bool first_vertex = true;
     // Vertices, then faces: two passes over the same part/primitive order.
     std::vector<uint32_t> order;
     for (const PartInstance& p : parts) {
@@ -63,7 +67,20 @@ void write_ply(const Scene& s, const std::vector<PartInstance>& parts, Sink& out
                 const glm::dvec3 q(p.to_out * glm::dvec4(glm::dvec3(m.positions[v]), 1.0));
                 glm::dvec3 n = normals ? p.normal_to_out * glm::dvec3(m.normals[v]) : glm::dvec3(0.0);
                 if (const double l = glm::length(n); l > 0.0) n /= l;
-                const float rec[6] = {float(q.x), float(q.y), float(q.z), float(n.x), float(n.y), float(n.z)};
+                float rec[6] = {float(q.x), float(q.y), float(q.z), float(n.x), float(n.y), float(n.z)};
+                if (first_vertex) {
+                    // Assimp 5.2's binary PLY reader skips whitespace after "end_header\n",
+                    // data bytes included: the first byte must not look like a space. One
+                    // ulp on x (1e-7 relative) moves it off.
+                    auto low_byte = [](float f) {
+                        uint8_t b[4];
+                        std::memcpy(b, &f, 4);
+                        return b[0];
+                    };
+                    while (std::isspace(low_byte(rec[0])))
+                        rec[0] = std::nextafter(rec[0], std::numeric_limits<float>::infinity());
+                    first_vertex = false;
+                }
                 out.write(rec, sizeof rec);
                 out.write(rgb, 3);
             }

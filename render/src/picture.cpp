@@ -378,7 +378,11 @@ struct PictureRenderer::Impl {
     GLuint surface = 0, edge = 0, background = 0;
     GLuint vao = 0, vbo = 0, ibo = 0, edge_vao = 0, edge_vbo = 0, empty_vao = 0;
     GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, fbo = 0, color = 0;
+    GLuint ms_color_tex = 0, ms_depth_tex = 0;
     int samples = 1;
+    /// Supersampling factor per axis: 2 where the GL gives a multisampled framebuffer that
+    /// does not multisample (then the picture is drawn 2x2 larger and box-filtered).
+    int ss = 1;
     size_t edges = 0;
     std::vector<Range> ranges;
     Material default_material;
@@ -395,6 +399,8 @@ struct PictureRenderer::Impl {
             if (f) glDeleteFramebuffers(1, &f);
         for (GLuint r : {msaa_color, msaa_depth, color})
             if (r) glDeleteRenderbuffers(1, &r);
+        for (GLuint t : {ms_color_tex, ms_depth_tex})
+            if (t) glDeleteTextures(1, &t);
     }
 
     void upload() {
@@ -463,21 +469,48 @@ struct PictureRenderer::Impl {
         if (w <= 0 || h <= 0 || w > 16384 || h > 16384)
             throw RenderError(fmt::format("picture size {}x{} is out of range", w, h));
         glCreateFramebuffers(1, &msaa_fbo);
-        glCreateRenderbuffers(1, &msaa_color);
-        glCreateRenderbuffers(1, &msaa_depth);
-        glNamedRenderbufferStorageMultisample(msaa_color, samples, GL_RGBA8, w, h);
-        glNamedRenderbufferStorageMultisample(msaa_depth, samples, GL_DEPTH_COMPONENT24, w, h);
-        glNamedFramebufferRenderbuffer(msaa_fbo, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color);
-        glNamedFramebufferRenderbuffer(msaa_fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaa_depth);
+        if (samples > 1) {
+            // Multisample textures (fixed sample locations), resolved by a blit.
+            glCreateTextures(GL_TEXTURE_2D_MULTISAMPLE, 1, &ms_color_tex);
+            glCreateTextures(GL_TEXTURE_2D_MULTISAMPLE, 1, &ms_depth_tex);
+            glTextureStorage2DMultisample(ms_color_tex, samples, GL_RGBA8, w, h, GL_TRUE);
+            glTextureStorage2DMultisample(ms_depth_tex, samples, GL_DEPTH_COMPONENT24, w, h, GL_TRUE);
+            glNamedFramebufferTexture(msaa_fbo, GL_COLOR_ATTACHMENT0, ms_color_tex, 0);
+            glNamedFramebufferTexture(msaa_fbo, GL_DEPTH_ATTACHMENT, ms_depth_tex, 0);
+            GLint got = 0;
+            glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo);
+            glGetIntegerv(GL_SAMPLES, &got);
+            glBindFramebuffer(GL_FRAMEBUFFER, 0);
+            if (glCheckNamedFramebufferStatus(msaa_fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE ||
+                got <= 1) {
+                // No working multisampling: 2x2 supersampling instead.
+                glDeleteTextures(1, &ms_color_tex);
+                glDeleteTextures(1, &ms_depth_tex);
+                ms_color_tex = ms_depth_tex = 0;
+                glDeleteFramebuffers(1, &msaa_fbo);
+                glCreateFramebuffers(1, &msaa_fbo);
+                samples = 1;
+                ss = 2;
+            }
+        }
+        const int W = w * ss, H = h * ss;
+        if (!ms_color_tex) {
+            glCreateRenderbuffers(1, &msaa_color);
+            glCreateRenderbuffers(1, &msaa_depth);
+            glNamedRenderbufferStorage(msaa_color, GL_RGBA8, W, H);
+            glNamedRenderbufferStorage(msaa_depth, GL_DEPTH_COMPONENT24, W, H);
+            glNamedFramebufferRenderbuffer(msaa_fbo, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color);
+            glNamedFramebufferRenderbuffer(msaa_fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaa_depth);
+        }
         glCreateFramebuffers(1, &fbo);
         glCreateRenderbuffers(1, &color);
-        glNamedRenderbufferStorage(color, GL_RGBA8, w, h);
+        glNamedRenderbufferStorage(color, GL_RGBA8, W, H);
         glNamedFramebufferRenderbuffer(fbo, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color);
         for (GLuint f : {msaa_fbo, fbo}) {
             const GLenum st = glCheckNamedFramebufferStatus(f, GL_FRAMEBUFFER);
             if (st != GL_FRAMEBUFFER_COMPLETE)
                 throw RenderError(fmt::format("picture framebuffer {}x{} ({} samples) incomplete "
-                                              "(status 0x{:x})", w, h, samples, st));
+                                              "(status 0x{:x})", W, H, samples, st));
         }
     }
 
@@ -503,7 +536,7 @@ struct PictureRenderer::Impl {
     }
 
     Image render(const Camera& cam) {
-        const int w = opt.width, h = opt.height;
+        const int w = opt.width * ss, h = opt.height * ss;  // the drawn size
         glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo);
         glViewport(0, 0, w, h);
         glDisable(GL_BLEND);
@@ -603,7 +636,19 @@ struct PictureRenderer::Impl {
         for (int y = 0; y < h; ++y)  // GL rows are bottom-up, image rows top-down
             std::copy_n(&tmp[size_t(h - 1 - y) * row], row, &img.rgba[size_t(y) * row]);
         for (size_t p = 3; p < img.rgba.size(); p += 4) img.rgba[p] = 255;  // opaque picture
-        return img;
+        if (ss == 1) return img;
+        // Box filter ss x ss blocks down to the picture size.
+        Image out{opt.width, opt.height, std::vector<uint8_t>(size_t(opt.width) * opt.height * 4)};
+        for (int y = 0; y < opt.height; ++y)
+            for (int x = 0; x < opt.width; ++x)
+                for (int c = 0; c < 4; ++c) {
+                    int sum = 0;
+                    for (int j = 0; j < ss; ++j)
+                        for (int i = 0; i < ss; ++i)
+                            sum += img.rgba[((size_t(y) * ss + j) * size_t(w) + size_t(x) * ss + i) * 4 + c];
+                    out.rgba[(size_t(y) * opt.width + x) * 4 + c] = uint8_t((sum + ss * ss / 2) / (ss * ss));
+                }
+        return out;
     }
 };
 
@@ -627,7 +672,8 @@ Image PictureRenderer::render(ViewPreset view) {
 }
 
 size_t PictureRenderer::edge_count() const { return impl_->edges; }
-int PictureRenderer::samples() const { return impl_->samples; }
+int PictureRenderer::samples() const { return impl_->samples * impl_->ss * impl_->ss; }
+bool PictureRenderer::supersampled() const { return impl_->ss > 1; }
 
 namespace {
 std::string lower_extension(const std::filesystem::path& file) {

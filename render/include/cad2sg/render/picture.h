@@ -37,6 +37,8 @@ struct PictureOptions {
     int width = 1024;
     int height = 768;
     /// Multisample anti-aliasing samples per pixel (clamped to GL_MAX_SAMPLES; 1 = off).
+    /// Where the GL reports a multisampled framebuffer with GL_SAMPLES <= 1, 2x2
+    /// supersampling is used instead.
     int samples = 8;
     /// Draw feature edges (boundary edges, and edges whose two faces meet at more than
     /// `crease_angle_deg`) and silhouettes (edges between a front- and a back-facing face).
@@ -84,8 +86,11 @@ public:
     [[nodiscard]] Image render(ViewPreset view);
     /// Feature edges uploaded (0 without `edges`).
     [[nodiscard]] size_t edge_count() const;
-    /// MSAA samples actually used (after clamping to what the GL offers).
+    /// Samples per pixel actually used: the MSAA samples after clamping to what the GL
+    /// offers, or 4 when the GL's multisampled framebuffer does not multisample and the
+    /// picture is drawn 2x2 larger and box-filtered instead (supersampled()).
     [[nodiscard]] int samples() const;
+    [[nodiscard]] bool supersampled() const;
 
 private:
     struct Impl;
