@@ -45,6 +45,8 @@ struct MainArgs {
 /// The output's kind by extension: glTF (.glb/.gltf) or a flat mesh format; anything else is
 /// a usage error (exit 64) raised before the import starts.
 std::optional<MeshFormat> output_format(const std::filesystem::path& out) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(out, ec)) return std::nullopt;  // the glTF path reports it
     std::string ext = out.extension().string();
     for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
     if (ext == ".glb" || ext == ".gltf") return std::nullopt;
