@@ -995,7 +995,7 @@ std::shared_ptr<BatchOptions> add_batch_options(CLI::App& app) {
                      "Batch: convert in this process on --jobs threads, without isolation, limits, "
                      "resume or directories (the batch of cad2sg 0.1)"));
     app.footer(app.get_footer() +
-               "\nBatch exit codes: 0 every file converted, 5 some files failed (see the summary: "
+               "\nBatch exit codes: 0 every file converted, 6 some files failed (see the summary: "
                "failed, crashed, timed_out, out_of_memory), 130/143 interrupted (SIGINT/SIGTERM; "
                "a rerun resumes), 64 usage error.");
     return b;

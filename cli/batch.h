@@ -4,7 +4,7 @@
 /// journal; shardable for Slurm job arrays (`--shard K/N`), whose summaries `cad2sg
 /// batch-merge` joins into the report one machine would have written.
 ///
-/// Exit codes of a batch: 0 every file converted (warnings included), 5 (kBatchSomeFailed)
+/// Exit codes of a batch: 0 every file converted (warnings included), 6 (kBatchSomeFailed)
 /// the batch finished but some files failed, crashed, timed out or ran out of memory,
 /// 130 / 143 interrupted by SIGINT / SIGTERM (the summary then lists the files not started),
 /// 64 usage error, 3 the summary or journal cannot be written.
@@ -17,8 +17,9 @@
 
 namespace cad2sg::cli {
 
-/// "Some files of the batch failed": distinct from the single-file codes 1-4 and 64.
-inline constexpr int kBatchSomeFailed = 5;
+/// "Some files of the batch failed": distinct from the single-file codes 1-5 and 64 (5 is
+/// a single file's geometry left untessellated, main.cpp).
+inline constexpr int kBatchSomeFailed = 6;
 
 /// Batch-only options of the main job (registered by add_batch_options).
 struct BatchOptions {

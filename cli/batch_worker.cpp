@@ -221,6 +221,9 @@ int run_worker() {
         } catch (const UsageError& e) {
             code = 64;
             error = e.what();
+        } catch (const IncompleteGeometryError& e) {
+            code = 5;  // as main() maps it: geometry left untessellated (--allow-partial)
+            error = e.what();
         } catch (const InputError& e) {
             code = 2;
             error = e.what();

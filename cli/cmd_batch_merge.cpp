@@ -71,7 +71,7 @@ int run_merge(const MergeArgs& a) {
 const bool registered = register_command(
     "batch-merge",
     "Join the --json summaries of a sharded batch (--shard K/N) into one (exit 0 all "
-    "converted, 5 some failed, 2 a shard missing)",
+    "converted, 6 some failed, 2 a shard missing)",
     [](CLI::App& cmd) {
         auto a = std::make_shared<MergeArgs>();
         cmd.add_option("SUMMARY", a->summaries, "The shards' --json summaries")->required();

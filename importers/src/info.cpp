@@ -1,6 +1,9 @@
 #include "cad2sg/importers/info.h"
 
+#include <cctype>
+#include <cmath>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 namespace cad2sg {
 namespace {
@@ -35,7 +38,8 @@ json stats_json(const SceneStats& st) {
 json import_report_json(const ImportReport& r) {
     json j;
     j["format"] = r.format;
-    j["unit"] = r.unit;
+    j["unit"] = unit_name(r);
+    j["unit_declared"] = r.unit;
     j["unit_to_metre"] = r.unit_to_metre;
     j["warnings"] = r.warnings;
     j["counts"] = r.counts;
@@ -51,6 +55,20 @@ json import_report_json(const ImportReport& r) {
 }
 
 }  // namespace
+
+std::string unit_name(const ImportReport& r) {
+    static const std::pair<double, const char*> kUnits[] = {
+        {1.0, "metre"},       {1e-3, "millimetre"}, {1e-2, "centimetre"}, {1e-1, "decimetre"},
+        {1e-6, "micrometre"}, {1e3, "kilometre"},   {0.0254, "inch"},     {0.3048, "foot"},
+        {0.9144, "yard"},     {1609.344, "mile"},   {2.54e-5, "mil"},     {1e-9, "nanometre"}};
+    if (r.unit.empty()) return {};
+    if (r.unit.find("assumed") != std::string::npos) return r.unit;  // OBJ: no declared unit
+    for (const auto& [scale, name] : kUnits)
+        if (std::abs(r.unit_to_metre - scale) <= 1e-9 * scale) return name;
+    std::string u = r.unit;
+    for (char& c : u) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return u;
+}
 
 std::string stats_json_text(const SceneStats& stats) { return stats_json(stats).dump(); }
 

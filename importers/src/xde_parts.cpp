@@ -161,7 +161,7 @@ void walk_labels(const TDF_LabelSequence& free_labels, const Handle(XCAFDoc_Colo
         if (shape.IsNull()) {
             n.kind = NodeKind::Transform;
             n.local = local;
-            ++notes["untriangulated_parts"];
+            ++notes["parts_without_shape"];  // nothing to tessellate, nothing lost
             nodes.push_back(std::move(n));
             continue;
         }
@@ -177,6 +177,7 @@ void walk_labels(const TDF_LabelSequence& free_labels, const Handle(XCAFDoc_Colo
             u.shape = shape.Located(TopLoc_Location());
             if (healed) u.shape = healed->apply(u.shape);
             u.definition = def;
+            u.name = n.name;
             it = unique_of.emplace(key, static_cast<int32_t>(uniques.size())).first;
             uniques.push_back(std::move(u));
         }

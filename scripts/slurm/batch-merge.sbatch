@@ -2,7 +2,7 @@
 # The merge of a cad2sg batch run as a Slurm job array (batch-array.sbatch): joins the N
 # task summaries into OUT/summary.json and OUT/summary.csv, the report a single machine
 # would have written. Submit it with --dependency=afterany:ARRAY_JOB_ID; it fails (exit 2)
-# if a task left no summary, exit 5 when some files failed.
+# if a task left no summary, exit 6 when some files failed.
 #
 #   sbatch --dependency=afterany:$jid scripts/slurm/batch-merge.sbatch OUT N
 #SBATCH --job-name=cad2sg-merge

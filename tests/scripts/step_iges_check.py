@@ -199,8 +199,9 @@ def check_mesher(cad2sg, path, out, min_remeshes):
     counts = {}
     for algo in ("delabella", "watson"):
         report = f"{out}-{algo}.json"
+        # --allow-partial: this test counts the faces each mesher leaves bare itself.
         p, secs = run([cad2sg, path, "-o", f"{out}-{algo}.glb", "--json", report,
-                       "--mesh-algo", algo])
+                       "--mesh-algo", algo, "--allow-partial"])
         if p.returncode != 0:
             fail(f"--mesh-algo {algo} exited {p.returncode}: {p.stderr.strip()[-300:]}")
         c = json.load(open(report))["import"]["counts"]
@@ -230,7 +231,8 @@ def check_deviation(cad2sg, path, out, deflection):
     for algo in ("delabella", "watson"):
         report = f"{out}-{algo}.json"
         p, secs = run([cad2sg, path, "-o", f"{out}-{algo}.glb", "--json", report,
-                       "--deflection", str(deflection), "--measure-deviation", "--mesh-algo", algo])
+                       "--deflection", str(deflection), "--measure-deviation", "--mesh-algo", algo,
+                       "--allow-partial"])
         if p.returncode != 0:
             fail(f"--mesh-algo {algo} exited {p.returncode}: {p.stderr.strip()[-300:]}")
         i = json.load(open(report))["import"]
@@ -334,7 +336,7 @@ def check_sphere_deviation(cad2sg, path, out, radius_m, deflection):
 
 def check_batch(cad2sg, corpus, out_dir):
     """Several files in one call (the isolated batch, cli/batch.h): each converted into the -o
-    directory, a bad one reported (exit 5, some files failed) without stopping the others, the JSON report listing every file;
+    directory, a bad one reported (exit 6, some files failed) without stopping the others, the JSON report listing every file;
     -o naming a file, or two inputs with one output name, are usage errors (exit 64)."""
     import shutil
     shutil.rmtree(out_dir, ignore_errors=True)
@@ -346,8 +348,8 @@ def check_batch(cad2sg, corpus, out_dir):
     dest = os.path.join(out_dir, "glb")
     report = os.path.join(out_dir, "batch.json")
     p, secs = run([cad2sg, good[0], bad, good[1], "-o", dest, "--json", report])
-    if p.returncode != 5:
-        fail(f"expected exit 5 (one bad file), got {p.returncode}: {p.stderr.strip()[-300:]}")
+    if p.returncode != 6:
+        fail(f"expected exit 6 (one bad file), got {p.returncode}: {p.stderr.strip()[-300:]}")
     if "cut.stp" not in p.stderr:
         fail(f"the bad file is not named on stderr: {p.stderr.strip()[-300:]}")
     written = sorted(f for f in os.listdir(dest) if f != ".cad2sg-batch")  # the resume journal
@@ -366,8 +368,8 @@ def check_batch(cad2sg, corpus, out_dir):
     dest1 = os.path.join(out_dir, "glb1")
     report1 = os.path.join(out_dir, "batch1.json")
     p1, secs1 = run([cad2sg, good[0], bad, good[1], "-o", dest1, "--json", report1, "--jobs", "1"])
-    if p1.returncode != 5:
-        fail(f"--jobs 1: expected exit 5, got {p1.returncode}")
+    if p1.returncode != 6:
+        fail(f"--jobs 1: expected exit 6, got {p1.returncode}")
     for name in written:
         if open(os.path.join(dest, name), "rb").read() != open(os.path.join(dest1, name), "rb").read():
             fail(f"{name}: --jobs 2 and --jobs 1 wrote different bytes")
