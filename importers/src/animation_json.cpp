@@ -1,10 +1,10 @@
 #include "cad2sg/importers/animation_json.h"
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cad2sg/graph/errors.h"
@@ -55,7 +55,8 @@ Animation parse_animation_json(std::string_view text, const Scene& s, const std:
     if (!j.contains("fps") || !j["fps"].is_number()) throw fail("'fps' is missing or not a number");
     const double fps = j["fps"].get<double>();
     if (!(fps > 0.0 && fps <= 1000.0)) throw fail(fmt::format("fps {} is not in (0, 1000]", fps));
-    if (!j.contains("tracks") || !j["tracks"].is_array()) throw fail("'tracks' is missing or not an array");
+    if (!j.contains("tracks") || !j["tracks"].is_array())
+        throw fail("'tracks' is missing or not an array");
     const auto& tracks = j["tracks"];
     if (tracks.size() > s.node_count()) throw fail("more tracks than the scene has nodes");
     Animation a;
@@ -68,14 +69,18 @@ Animation parse_animation_json(std::string_view text, const Scene& s, const std:
             throw fail(where + ": 'path' is missing or not a string");
         const std::string path = t["path"].get<std::string>();
         const int32_t node = resolve_path(s, path);
-        if (node <= 0) throw fail(fmt::format("{}: path '{}' names no node of the scene", where, path));
+        if (node <= 0)
+            throw fail(fmt::format("{}: path '{}' names no node of the scene", where, path));
         if (!t.contains("matrices") || !t["matrices"].is_array() || t["matrices"].empty())
-            throw fail(fmt::format("{} ('{}'): 'matrices' is missing, empty or not an array", where, path));
+            throw fail(fmt::format("{} ('{}'): 'matrices' is missing, empty or not an array", where,
+                                   path));
         const auto& mats = t["matrices"];
-        if (mats.size() > kMaxFrames) throw fail(fmt::format("{} ('{}'): over {} frames", where, path, kMaxFrames));
-        if (j.contains("frames") && j["frames"].is_number_unsigned() && j["frames"].get<size_t>() != mats.size())
-            throw fail(fmt::format("{} ('{}'): {} matrices but 'frames' says {}", where, path, mats.size(),
-                                   j["frames"].get<size_t>()));
+        if (mats.size() > kMaxFrames)
+            throw fail(fmt::format("{} ('{}'): over {} frames", where, path, kMaxFrames));
+        if (j.contains("frames") && j["frames"].is_number_unsigned() &&
+            j["frames"].get<size_t>() != mats.size())
+            throw fail(fmt::format("{} ('{}'): {} matrices but 'frames' says {}", where, path,
+                                   mats.size(), j["frames"].get<size_t>()));
         const glm::dmat4 parent_from_world = glm::inverse(s.world[size_t(s.parent[size_t(node)])]);
         NodeTrack tr;
         tr.node = uint32_t(node);
@@ -90,16 +95,19 @@ Animation parse_animation_json(std::string_view text, const Scene& s, const std:
             glm::dmat4 w;
             for (int k = 0; k < 16; ++k) {
                 if (!m[size_t(k)].is_number())
-                    throw fail(fmt::format("{} ('{}') frame {}: element {} is not a number", where, path, f, k));
+                    throw fail(fmt::format("{} ('{}') frame {}: element {} is not a number", where,
+                                           path, f, k));
                 const double v = m[size_t(k)].get<double>();
                 if (!std::isfinite(v))
-                    throw fail(fmt::format("{} ('{}') frame {}: element {} is not finite", where, path, f, k));
+                    throw fail(fmt::format("{} ('{}') frame {}: element {} is not finite", where,
+                                           path, f, k));
                 w[k / 4][k % 4] = v;
             }
             glm::dvec3 tt, ss;
             glm::dquat rr;
             if (!decompose_trs(parent_from_world * w, tt, rr, ss, 1e-6))
-                throw fail(fmt::format("{} ('{}') frame {}: not a rotation, scale and translation", where, path, f));
+                throw fail(fmt::format("{} ('{}') frame {}: not a rotation, scale and translation",
+                                       where, path, f));
             // Keep consecutive quaternions in one hemisphere so that slerp takes the short way.
             if (!tr.rotation_keys.values.empty()) {
                 const glm::dvec4& p = tr.rotation_keys.values.back();
@@ -115,7 +123,8 @@ Animation parse_animation_json(std::string_view text, const Scene& s, const std:
         }
         a.tracks.push_back(std::move(tr));
     }
-    if (!a.tracks.empty()) a.loop_period = double(a.tracks.front().translation_keys.times.size()) / fps;
+    if (!a.tracks.empty())
+        a.loop_period = double(a.tracks.front().translation_keys.times.size()) / fps;
     if (const auto problems = a.validate(s); !problems.empty()) throw fail(problems.front());
     return a;
 }
@@ -123,11 +132,15 @@ Animation parse_animation_json(std::string_view text, const Scene& s, const std:
 Animation load_animation_json(const std::filesystem::path& file, const Scene& s) {
     std::error_code ec;
     const auto st = std::filesystem::status(file, ec);
-    if (ec || !std::filesystem::exists(st)) throw InputError(file.string(), "animation file not found");
-    if (!std::filesystem::is_regular_file(st)) throw InputError(file.string(), "not a regular file");
+    if (ec || !std::filesystem::exists(st))
+        throw InputError(file.string(), "animation file not found");
+    if (!std::filesystem::is_regular_file(st))
+        throw InputError(file.string(), "not a regular file");
     const uintmax_t size = std::filesystem::file_size(file, ec);
     if (ec) throw InputError(file.string(), "cannot read the animation file's size");
-    if (size > kMaxFileBytes) throw InputError(file.string(), fmt::format("animation file over {} MB", kMaxFileBytes >> 20));
+    if (size > kMaxFileBytes)
+        throw InputError(file.string(),
+                         fmt::format("animation file over {} MB", kMaxFileBytes >> 20));
     std::ifstream in(file, std::ios::binary);
     if (!in) throw InputError(file.string(), "cannot open the animation file");
     std::string text(size_t(size), '\0');
