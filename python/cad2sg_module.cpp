@@ -89,14 +89,13 @@ ImportOptions make_import_options(std::optional<double> deflection, double angul
     if (!deflection) {
         if (relative && !*relative)
             throw UsageError("relative=False needs an absolute deflection in model units");
-        o.linear_deflection = 0.001;
-        o.relative = true;
+        o.linear_deflection = Deflection{};  // ImportOptions' default: relative 0.001
     } else {
         if (!(*deflection > 0.0)) throw UsageError("deflection must be a positive number");
-        o.linear_deflection = *deflection;
-        o.relative = relative.value_or(false);
-        if (o.relative && o.linear_deflection >= 1.0)
+        if (relative.value_or(false) && *deflection >= 1.0)
             throw UsageError("relative deflection must be a fraction below 1 (e.g. 0.001)");
+        o.linear_deflection = relative.value_or(false) ? Deflection::relative(*deflection)
+                                                       : Deflection::absolute(*deflection);
     }
     if (!(angular >= 0.1 && angular <= 90.0))
         throw UsageError("angular deflection must be 0.1 .. 90 degrees");
@@ -112,7 +111,10 @@ ImportOptions make_import_options(std::optional<double> deflection, double angul
     o.threads = threads;
     o.step_codepage = step_codepage;
     o.step_parser = step_parser;
-    o.shape_healing = shape_healing;
+    // The CLI's --shape-healing numbering (cli/import_options.cpp): -1 auto, 0 off, 1 full, 2 light.
+    constexpr ShapeHealing kModes[] = {ShapeHealing::Auto, ShapeHealing::Off, ShapeHealing::Full,
+                                       ShapeHealing::Light};
+    o.shape_healing = kModes[shape_healing + 1];
     o.mesh_algo = mesh_algo;
     o.compute_brep_bounds = brep_bounds;
     o.measure_deviation = measure_deviation;
