@@ -200,8 +200,7 @@ Scene load_scene(const SceneSpec& sp, const fs::path& dir, const ImportOptions& 
 
 ImportOptions default_import() {
     ImportOptions o;
-    o.linear_deflection = 0.001;
-    o.relative = true;
+    o.linear_deflection = cad2sg::Deflection::relative(0.001);
     return o;
 }
 
@@ -954,8 +953,8 @@ int run_tessellation(TessArgs& a) {
                     if (c.report_only || store.has(key)) continue;
                     if (!ur.may_measure()) return stopped(c, ur.measured);
                     ImportOptions o;
-                    o.linear_deflection = d.linear;
-                    o.relative = d.relative;
+                    o.linear_deflection = d.relative ? cad2sg::Deflection::relative(d.linear)
+                                                     : cad2sg::Deflection::absolute(d.linear);
                     o.angular_deflection_deg = d.angular;
                     o.mesh_algo = m;
                     ImportReport rep;
