@@ -363,7 +363,7 @@ def check_inputs(cad2sg, corpus, out):
         if p.returncode != 64:
             fail(f"{what}: expected exit 64, got {p.returncode}")
     p, _ = run([cad2sg, "--help"])
-    if "5 some files failed" not in p.stdout or "--max-memory" not in p.stdout:
+    if "6 some files failed" not in p.stdout or "--max-memory" not in p.stdout:
         fail("--help does not document the batch options and exit code")
     print("ok inputs: directory mirrored, --include, plain/CSV/JSONL manifests with per-file "
           "outputs and options, usage errors, --help")
