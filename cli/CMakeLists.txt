@@ -14,6 +14,8 @@ foreach(m samples render)
   endif()
 endforeach()
 cad2sg_target_defaults(cad2sg_cli_core)
+# --version and the glTF asset.generator carry the project's version (project(VERSION)).
+target_compile_definitions(cad2sg_cli_core PRIVATE CAD2SG_VERSION="${PROJECT_VERSION}")
 
 add_executable(cad2sg batch_worker.cpp)
 target_link_libraries(cad2sg PRIVATE cad2sg_cli_core)

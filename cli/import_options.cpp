@@ -1,6 +1,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cctype>
+#include <cmath>
+
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/converters/gltf_writer.h"
 #include "cad2sg/importers/importer.h"
@@ -9,7 +12,11 @@
 
 namespace cad2sg::cli {
 
-void add_import_options(CLI::App& cmd, ImportOptions& opt) {
+void add_import_options(CLI::App& cmd, ImportOptions& opt, bool* allow_partial) {
+    if (allow_partial)
+        cmd.add_flag("--allow-partial", *allow_partial,
+                     "Write the output even when some faces or parts could not be tessellated "
+                     "(by default such a run fails with exit code 5 and writes nothing)");
     // --deflection and --relative are resolved into opt.linear_deflection by
     // finish_import_options (together: the flag decides what the value means).
     cmd.add_option_function<double>(
@@ -130,6 +137,51 @@ std::string deviation_summary(const ImportReport& r) {
 std::string quantize_summary(const GltfWriteReport& w) {
     return fmt::format("positions max {:.3g} m, normals max {:.2f} deg", w.quantize_max_error,
                        w.quantize_max_normal_deg);
+}
+
+std::string dropped_summary(const Scene& s, const ImportReport& r) {
+    auto note = [&](const char* k) -> int64_t {
+        auto it = s.notes.find(k);
+        return it == s.notes.end() ? 0 : it->second;
+    };
+    const int64_t parts = note("untriangulated_parts") + note("tessellation_abandoned");
+    const int64_t faces = note("untriangulated_faces");
+    if (parts == 0 && faces == 0) return {};
+    std::string out;
+    if (parts) out = fmt::format("{} part(s)", parts);
+    if (faces) {
+        auto it = r.counts.find("faces");
+        const std::string of = it != r.counts.end() ? fmt::format(" of {}", it->second) : "";
+        out += fmt::format("{}{}{} face(s)", out.empty() ? "" : " and ", faces, of);
+    }
+    return out + " untessellated";
+}
+
+void require_complete(const std::string& file, const Scene& s, const ImportReport& r,
+                      bool allow_partial) {
+    if (allow_partial) return;
+    const std::string dropped = dropped_summary(s, r);
+    if (dropped.empty()) return;
+    throw IncompleteGeometryError(
+        file, dropped + "; nothing written (--allow-partial writes the rest; a coarser "
+                        "--deflection or --shape-healing 1 may mesh them)");
+}
+
+std::string deflection_summary(const ImportOptions& opt, const ImportReport& r) {
+    if (opt.linear_deflection.is_relative())
+        return fmt::format("relative deflection {:g} of each part's box diagonal, angular {:g} deg",
+                           opt.linear_deflection.value, opt.angular_deflection_deg);
+    const std::string u = unit_name(r);
+    return fmt::format("absolute deflection {:g} {} (model units; --relative for a fraction of "
+                       "part size), angular {:g} deg",
+                       opt.linear_deflection.value, u.empty() ? "model units" : u,
+                       opt.angular_deflection_deg);
+}
+
+nlohmann::json deflection_json(const ImportOptions& opt) {
+    return {{"mode", opt.linear_deflection.is_relative() ? "relative" : "absolute"},
+            {"linear", opt.linear_deflection.value},
+            {"angular_deg", opt.angular_deflection_deg}};
 }
 
 nlohmann::json import_report_json(const ImportReport& r) {

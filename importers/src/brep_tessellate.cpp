@@ -337,8 +337,8 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
                 u.timed_out = true;
                 u.untriangulated_faces = u.face_count;
                 ++abandoned;
-                spdlog::warn("tessellation of a part ({} faces) did not stop; abandoned it",
-                             u.face_count);
+                spdlog::warn("tessellation of part '{}' ({} faces) did not stop; abandoned it",
+                             u.name, u.face_count);
             } else {
                 ++k;
                 continue;
@@ -359,6 +359,52 @@ size_t run_tessellation_pool(std::vector<UniqueShape>& uniques, const std::vecto
     return abandoned;
 }
 
+/// An absolute deflection far finer than the relative default costs triangles and time in
+/// proportion: a chord of length h on radius R strays h^2 / 8R, so triangles per area grow as
+/// 1 / deflection. Estimated before meshing, over the part sizes, so that the user can stop a
+/// run that would take minutes: counts["absolute_deflection_triangle_factor"], and a warning
+/// from 4x on.
+void warn_fine_absolute_deflection(const std::vector<UniqueShape>& uniques, const XdeUnits& units,
+                                   const ImportOptions& opt, ImportReport& report) {
+    const Deflection& d = opt.linear_deflection;
+    if (d.is_relative() || !(d.value > 0.0) || uniques.empty()) return;
+    const double abs_doc = d.value * units.model_unit_in_doc_units;
+    // Face-weighted median of the per-part ratio: robust to a few parts whose boxes are
+    // loose (B-spline poles, stray construction geometry).
+    std::vector<std::pair<double, double>> ratio_faces;
+    double faces = 0.0;
+    for (const UniqueShape& u : uniques) {
+        Bnd_Box box;
+        BRepBndLib::Add(u.shape, box, false);
+        if (box.IsVoid() || box.IsOpen()) continue;
+        const double diag = std::sqrt(box.SquareExtent());
+        if (!(diag > 0.0) || !std::isfinite(diag)) continue;
+        ratio_faces.emplace_back(Deflection{}.value * diag / abs_doc,
+                                 double(std::max<size_t>(u.face_count, 1)));
+        faces += ratio_faces.back().second;
+    }
+    std::sort(ratio_faces.begin(), ratio_faces.end());
+    double median = 1.0, acc = 0.0;
+    for (const auto& [r, f] : ratio_faces) {
+        acc += f;
+        if (acc >= 0.5 * faces) {
+            median = r;
+            break;
+        }
+    }
+    // A finer angular deflection than the default 20 deg adds about in proportion (segments
+    // per arc grow as 1 / angle).
+    const double factor = std::max(median, 1.0) * std::max(1.0, 20.0 / opt.angular_deflection_deg);
+    report.counts["absolute_deflection_triangle_factor"] = std::llround(factor);
+    if (factor >= 4.0)
+        spdlog::warn(
+            "absolute --deflection {:g} (file units) is about {:.0f}x finer than the "
+            "relative default (0.001 of each part's size, 20 deg) on this model: expect "
+            "roughly {:.0f}x the triangles and meshing time; --relative "
+            "--deflection F gives a size-relative value",
+            d.value, factor, factor);
+}
+
 }  // namespace
 
 size_t tessellate_unique_shapes(std::vector<UniqueShape>& uniques, const XdeUnits& units,
@@ -369,6 +415,7 @@ size_t tessellate_unique_shapes(std::vector<UniqueShape>& uniques, const XdeUnit
     for (size_t i = 0; i < uniques.size(); ++i) (uniques[i].serial ? serial : order).push_back(i);
     std::sort(order.begin(), order.end(),
               [&](size_t a, size_t b) { return uniques[a].face_count > uniques[b].face_count; });
+    warn_fine_absolute_deflection(uniques, units, opt, report);
     const unsigned threads = import_threads(opt);
     size_t done = 0;
     auto on_done = [&] {

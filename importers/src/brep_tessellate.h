@@ -37,6 +37,7 @@ struct UniqueShape {
     std::vector<int32_t> face_material;  ///< per face in TopExp order; -1 = the part color
     size_t face_count = 0;
     bool serial = false;  ///< shares faces with another unique shape: mesh alone
+    std::string name;     ///< the first instance's part name (for warnings)
 
     // Results of tessellation (worker thread):
     std::vector<glm::dvec3> positions;  ///< document units, part frame

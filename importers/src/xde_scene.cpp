@@ -12,7 +12,9 @@
 // * Skipped: invisible items (XCAFDoc_ColorTool::IsVisible false on the instance or its
 //   definition) -> notes["invisible_items"]; assemblies without components ->
 //   notes["empty_assemblies"]; parts whose shape gives no triangle -> kept as a Transform node
-//   (the Scene gives Geometry nodes a mesh) and counted in notes["untriangulated_parts"].
+//   (the Scene gives Geometry nodes a mesh) and counted in notes["untriangulated_parts"]
+//   (it had faces), notes["parts_without_faces"] (wires, points) or
+//   notes["parts_without_shape"] (a product without a shape): only the first loses geometry.
 // * Sharing: a part shape used by several instances is tessellated once (key: its TShape and
 //   orientation) and its Mesh referenced by every instance.
 // * Colors, most specific first: a face's own color (a sub-shape label of the part: face,
@@ -235,14 +237,16 @@ Scene assemble_scene(XdeParts& parts, SceneBuilder& builder, double to_m, const 
         report.deviation_max = std::max(report.deviation_max, u.deviation.max * to_m);
         deviation_sum_sq += u.deviation.sum_sq * to_m * to_m;
         report.deviation_samples += u.deviation.samples;
-        if (u.failed) report.warn(fmt::format("tessellation failed for a part: {}", u.failure));
+        if (u.failed)
+            report.warn(fmt::format("tessellation failed for part '{}': {}", u.name, u.failure));
         if (u.timed_out) {
             ++report.counts["tessellation_timeouts"];
-            report.warn(fmt::format(
-                "tessellation of a part stopped after {:.0f} s; {}", tessellation_timeout_seconds(),
-                u.untriangulated_faces == 0 ? fmt::format("meshed {}x coarser instead", u.coarsen)
-                                            : fmt::format("{} of its {} faces untriangulated",
-                                                          u.untriangulated_faces, u.face_count)));
+            report.warn(fmt::format("tessellation of part '{}' stopped after {:.0f} s; {}", u.name,
+                                    tessellation_timeout_seconds(),
+                                    u.untriangulated_faces == 0
+                                        ? fmt::format("meshed {}x coarser instead", u.coarsen)
+                                        : fmt::format("{} of its {} faces untriangulated",
+                                                      u.untriangulated_faces, u.face_count)));
         }
     }
     std::vector<int32_t> built(parts.nodes.size(), -1);
@@ -268,7 +272,9 @@ Scene assemble_scene(XdeParts& parts, SceneBuilder& builder, double to_m, const 
                 only_part_slot = false;
         }
         if (!has_triangles) {
-            ++parts.notes["untriangulated_parts"];
+            // A part of wires or points only has nothing to tessellate: counted apart, so
+            // that "untriangulated" means surface geometry lost.
+            ++parts.notes[u.face_count == 0 ? "parts_without_faces" : "untriangulated_parts"];
             built[i] = static_cast<int32_t>(builder.add_node(parent, NodeKind::Transform, n.name,
                                                              to_metres(n.local, to_m), -1, n.path));
             continue;

@@ -30,6 +30,6 @@ if [ -n "$in" ]; then inputs=("$in"); fi
 rc=0
 "$cad2sg" "${inputs[@]}" -o "$out" --shard "$k/$n" --jobs "$jobs" \
   --json "$out/.cad2sg-batch/summary-$k-of-$n.json" "$@" || rc=$?
-# 5: the task finished and some files failed; that is the merge's news, not a failed task.
-if [ "$rc" -eq 5 ]; then exit 0; fi
+# 6: the task finished and some files failed; that is the merge's news, not a failed task.
+if [ "$rc" -eq 6 ]; then exit 0; fi
 exit "$rc"

@@ -104,8 +104,8 @@ def check_faults(cad2sg, hooks, corpus, out):
     os.remove(os.path.join(src, "zz_vanishing.step"))
     rest, err = p.communicate(timeout=300)
     secs = time.time() - t0
-    if p.returncode != 5:
-        fail(f"expected exit 5 (some files failed), got {p.returncode}: {err[-500:]}")
+    if p.returncode != 6:
+        fail(f"expected exit 6 (some files failed), got {p.returncode}: {err[-500:]}")
     s = json.load(open(summary_path))
     by_name = {os.path.basename(r["input"]): r for r in s["files"]}
     expect = {os.path.basename(g): {"ok", "warnings"} for g in GOOD}
@@ -155,11 +155,11 @@ def check_faults(cad2sg, hooks, corpus, out):
         fail("the CSV summary disagrees with the JSON one")
     print(f"ok faults: {len(GOOD)} good files byte-identical to alone, 3 crashes (SIGSEGV in "
           f"tessellate, stack overflow, SIGABRT), a hang timed out, memory exhausted, 4 unusable "
-          f"or vanished files reported, exit 5, no partial output ({secs:.1f} s)")
+          f"or vanished files reported, exit 6, no partial output ({secs:.1f} s)")
     # A rerun converts nothing: done files are skipped, failed ones kept (not retried); the
     # vanished file is no longer an input.
     p2, secs2 = run(cmd, env=env)
-    if p2.returncode != 5 or "14 of 14 files already done (8 failed" not in p2.stdout:
+    if p2.returncode != 6 or "14 of 14 files already done (8 failed" not in p2.stdout:
         fail(f"rerun: exit {p2.returncode}, {p2.stdout[-300:]}")
     if any(not r.get("resumed") for r in json.load(open(summary_path))["files"]):
         fail("rerun converted a file again")
@@ -203,7 +203,7 @@ def check_resume(cad2sg, corpus, out):
     # Uninterrupted reference.
     ref = os.path.join(out, "ref")
     p, secs = run([cad2sg, src, "-o", ref, "--json", os.path.join(out, "ref.json"), "--jobs", "2"])
-    if p.returncode != 5:
+    if p.returncode != 6:
         fail(f"reference batch: exit {p.returncode}: {p.stderr[-300:]}")
     ref_sum = json.load(open(os.path.join(out, "ref.json")))
     # The same batch, killed with SIGKILL once a third of the files are in the journal.
@@ -228,7 +228,7 @@ def check_resume(cad2sg, corpus, out):
     if stat_outputs(dest) != before:
         fail("outputs changed after the parent was killed (orphaned workers)")
     p, secs2 = run(cmd)
-    if p.returncode != 5:
+    if p.returncode != 6:
         fail(f"rerun: exit {p.returncode}: {p.stderr[-300:]}")
     after = stat_outputs(dest)
     for f in journaled:
@@ -363,7 +363,7 @@ def check_inputs(cad2sg, corpus, out):
         if p.returncode != 64:
             fail(f"{what}: expected exit 64, got {p.returncode}")
     p, _ = run([cad2sg, "--help"])
-    if "5 some files failed" not in p.stdout or "--max-memory" not in p.stdout:
+    if "6 some files failed" not in p.stdout or "--max-memory" not in p.stdout:
         fail("--help does not document the batch options and exit code")
     print("ok inputs: directory mirrored, --include, plain/CSV/JSONL manifests with per-file "
           "outputs and options, usage errors, --help")

@@ -16,9 +16,14 @@ namespace cad2sg {
 /// null for an empty scene).
 [[nodiscard]] std::string stats_json_text(const SceneStats& stats);
 
-/// An object with an import's format, unit, unit_to_metre, warnings, counts, read_seconds,
-/// tessellate_seconds, and where measured stage_seconds, deviation {max_m, rms_m, samples}
-/// and brep_bounds {min, max}.
+/// The file's length unit in one spelling ("millimetre", "inch", ...) whatever the file wrote
+/// ("MILLIMETRE", "mm", ".MILLI..METRE."): named from the scale to metres when it is a known
+/// unit, else the declared text in lower case; "" when the file declares none.
+[[nodiscard]] std::string unit_name(const ImportReport& report);
+
+/// An object with an import's format, unit (`unit_name`), unit_declared (the file's own
+/// text), unit_to_metre, warnings, counts, read_seconds, tessellate_seconds, and where
+/// measured stage_seconds, deviation {max_m, rms_m, samples} and brep_bounds {min, max}.
 [[nodiscard]] std::string import_report_json_text(const ImportReport& report);
 
 /// The document of `cad2sg info FILE --json`: `stats_json_text(compute_stats(scene))` plus
