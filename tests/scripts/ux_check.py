@@ -389,8 +389,9 @@ def cmd_readme(cad2sg, readme, corpus, out):
             expanded += sorted(glob.glob(a)) if "*" in a else [a]
         code, so, se = run([cad2sg] + expanded, cwd=out, timeout=600)
         batch = sum(1 for a in expanded if a.startswith(corpus)) > 1
-        if batch and code in (2, 5):
-            # A batch reports its bad files and goes on: the report must list each file.
+        if batch and code == 6:
+            # A batch reports its bad files and goes on (exit 6, some files failed; a file
+            # with untessellated geometry is one of them): the report must list each file.
             rep = os.path.join(out, expanded[expanded.index("--json") + 1])
             with open(rep) as f:
                 j = json.load(f)
