@@ -149,8 +149,11 @@ class StepImporter final : public Importer {
             // (Here the parsed model is complete and nothing is transferred yet.)
             // Cycles, self references, missing required entities, depth: refused before
             // the transfer walks them (it would crash).
+            // A model left empty (its only entities unreferenced points, dropped by the
+            // parser) has no graph to check: the transfer then finds no geometry.
             STEPControl_Reader& base = reading->reader->ChangeReader();
-            check_step_references(base.StepModel(), base.WS()->Graph(), file.name);
+            if (base.StepModel()->NbEntities() > 0)
+                check_step_references(base.StepModel(), base.WS()->Graph(), file.name);
             // Stage 3, transfer and heal.
             transferred = transfer_roots(*reading->reader, doc, report);
             healed = heal_transferred(*reading->healing, opt, report);
