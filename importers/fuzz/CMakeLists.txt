@@ -32,7 +32,7 @@ cad2sg_fuzzer(gltf_fuzz SOURCES $<TARGET_OBJECTS:cad2sg_fuzz_gltf> LIBS cad2sg_g
 cad2sg_fuzzer(draco_fuzz SOURCES $<TARGET_OBJECTS:cad2sg_fuzz_gltf> LIBS cad2sg_gltf_draco)
 cad2sg_fuzzer(part21_fuzz SOURCES ${_src}/step_part21.cpp ${_src}/step_reference_check.cpp
   LIBS cad2sg_occt fmt::fmt)
-cad2sg_fuzzer(ap242_fuzz SOURCES ${_src}/ap242_tessellated.cpp
+cad2sg_fuzzer(ap242_fuzz SOURCES ${_src}/ap242_tessellated.cpp ${_src}/ap242_styles.cpp ${_src}/p21_index.cpp
   LIBS FastFloat::fast_float spdlog::spdlog fmt::fmt)
 cad2sg_fuzzer(camera_path_fuzz
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../render/src/camera_path.cpp
