@@ -3,12 +3,74 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 
 #include "cad2sg/graph/errors.h"
 #include "registry.h"
 
 namespace cad2sg {
+
+namespace {
+
+bool finite(const glm::dmat4& m) {
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            if (!std::isfinite(m[c][r])) return false;
+    return true;
+}
+
+bool finite(const Aabb& b) {
+    if (b.empty()) return true;
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(b.min[a]) || !std::isfinite(b.max[a])) return false;
+    return true;
+}
+
+std::string node_label(const Scene& s, size_t i) {
+    std::string out = "node " + std::to_string(i);
+    if (i < s.name.size() && !s.name[i].empty()) out += " '" + s.name[i] + "'";
+    return out;
+}
+
+}  // namespace
+
+void reject_non_finite(const Scene& s, const std::string& file) {
+    // Every importer checks the numbers it parses; this is the net under all of them for what
+    // only appears once numbers are combined (a world matrix that overflows to infinity under
+    // nested scales of 1e200, a box of vertices near DBL_MAX) or an importer that misses one.
+    // Non-finite values would reach the renderer's projections and the culling's comparisons
+    // (a NaN compares false both ways, so a box "outside" nothing is never culled or always).
+    for (size_t m = 0; m < s.meshes.size(); ++m) {
+        const Mesh& me = s.meshes[m];
+        bool ok = true;
+        for (const auto& p : me.positions)
+            if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+                ok = false;
+                break;
+            }
+        if (ok) continue;
+        for (size_t i = 0; i < s.node_count(); ++i)
+            if (s.mesh[i] == static_cast<int32_t>(m))
+                throw InputError(file, node_label(s, i) +
+                                           ": mesh vertex with NaN or infinite coordinates");
+        throw InputError(file, "mesh " + std::to_string(m) +
+                                   ": vertex with NaN or infinite coordinates");
+    }
+    for (size_t i = 0; i < s.node_count(); ++i) {
+        if (!finite(s.local[i]))
+            throw InputError(file, node_label(s, i) + ": transform holds NaN or infinite values");
+        if (!finite(s.world[i]))
+            throw InputError(file, node_label(s, i) +
+                                       ": world transform overflows (NaN or infinite values "
+                                       "after composing its ancestors' transforms)");
+    }
+    // Boxes: a bad box spreads to every ancestor's; reverse pre-order names the node it
+    // starts at (a descendant comes after its ancestors).
+    for (size_t i = s.node_count(); i-- > 0;)
+        if (!finite(s.local_bounds[i]) || !finite(s.world_bounds[i]))
+            throw InputError(file, node_label(s, i) + ": bounding box holds NaN or infinite values");
+}
 
 const std::vector<std::unique_ptr<Importer>>& importers() {
     static const std::vector<std::unique_ptr<Importer>> all = detail::make_importers();
@@ -60,6 +122,7 @@ Scene import_file(const std::filesystem::path& path, const ImportOptions& opt,
     }
     report.format = std::string(chosen->format());
     Scene s = chosen->read(path, opt, report);
+    reject_non_finite(s, file);
     if (opt.strict && !report.warnings.empty()) {
         throw InputError(file, "--strict: " + std::to_string(report.warnings.size()) +
                                    " warning(s), first: " + report.warnings.front());

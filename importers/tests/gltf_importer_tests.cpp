@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "cad2sg/graph/errors.h"
@@ -331,4 +332,41 @@ TEST(GltfImporter, SniffsGlbMagicAndJsonWithAsset) {
     EXPECT_TRUE(gltf->sniff("  {\n \"asset\": {\"version\": \"2.0\"}"));
     EXPECT_FALSE(gltf->sniff("{\"type\": \"FeatureCollection\"}"));
     EXPECT_FALSE(gltf->sniff("ISO-10303-21;"));
+}
+
+TEST(GltfImporter, WorldTransformOverflowIsRefusedNamingTheNode) {
+    // Every local transform is finite, but nested scales of 1e200 overflow the world matrix:
+    // only the check after the import (reject_non_finite) can see it (issue 15).
+    json doc = triangle_doc();
+    doc["nodes"][0]["scale"] = json::array({1e200, 1e200, 1e200});
+    doc["nodes"][1]["scale"] = json::array({1e200, 1e200, 1e200});
+    const std::string err = import_error(write_file("overflow.glb", make_glb(doc, triangle_bin())));
+    EXPECT_THAT(err, HasSubstr("overflow.glb"));
+    EXPECT_THAT(err, HasSubstr("'a'"));
+    EXPECT_THAT(err, HasSubstr("NaN or infinite"));
+}
+
+TEST(ImportFile, NonFiniteVertexIsRefusedNamingANodeThatUsesIt) {
+    SceneBuilder b;
+    Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, std::numeric_limits<float>::quiet_NaN(), 0}};
+    m.indices = {0, 1, 2};
+    m.primitives.push_back({0, 3, -1});
+    const auto mesh = static_cast<int32_t>(b.add_mesh(std::move(m)));
+    (void)b.add_node(0, NodeKind::Geometry, "bolt", glm::dmat4(1.0), mesh);
+    const Scene s = b.build("x.glb");
+    try {
+        reject_non_finite(s, "x.glb");
+        FAIL() << "accepted a NaN vertex";
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("x.glb: node 1 'bolt': mesh vertex"));
+    }
+    SceneBuilder ok;
+    Mesh good;
+    good.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    good.indices = {0, 1, 2};
+    good.primitives.push_back({0, 3, -1});
+    const auto gm = static_cast<int32_t>(ok.add_mesh(std::move(good)));
+    (void)ok.add_node(0, NodeKind::Geometry, "bolt", glm::dmat4(1.0), gm);
+    EXPECT_NO_THROW(reject_non_finite(ok.build("y.glb"), "y.glb"));
 }

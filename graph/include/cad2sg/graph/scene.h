@@ -40,7 +40,8 @@ public:
     std::vector<int32_t> parent;           ///< -1 for the root
     std::vector<uint32_t> subtree_size;    ///< nodes in the subtree, the node included
     std::vector<std::string> name;
-    std::vector<std::string> source_path;  ///< e.g. the assembly label path "0:1:1:2/0:1:1:5"
+    std::vector<std::string> source_path;  ///< the node's own origin in its file, e.g. the XDE label entry "0:1:1:5"
+                                           ///< (the path from the root = its ancestors' entries joined with '/')
     std::vector<glm::dmat4> local;         ///< node frame -> parent frame
     std::vector<glm::dmat4> world;         ///< node frame -> world
     std::vector<Aabb> local_bounds;

@@ -132,8 +132,13 @@ const std::vector<std::unique_ptr<Importer>>& importers();
 /// Reads `path` with the importer whose `sniff` accepts the file's head, or else the one
 /// claiming its extension. Checks first that the file exists, is a regular file and is not
 /// empty. Throws UnsupportedFormatError if no importer claims it, InputError if unusable.
-/// With `opt.strict`, warnings become an InputError.
+/// With `opt.strict`, warnings become an InputError. A scene with a NaN or infinite vertex,
+/// transform (local, or world after composing) or box is refused (reject_non_finite).
 [[nodiscard]] Scene import_file(const std::filesystem::path& path, const ImportOptions& opt,
                                 ImportReport& report);
+
+/// Throws InputError naming `file` and the node when a vertex, a local or world transform or
+/// a box of `s` is NaN or infinite (issue 15: non-finite numbers never reach the renderer).
+void reject_non_finite(const Scene& s, const std::string& file);
 
 }  // namespace cad2sg
