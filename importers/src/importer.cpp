@@ -52,10 +52,10 @@ void reject_non_finite(const Scene& s, const std::string& file) {
         if (ok) continue;
         for (size_t i = 0; i < s.node_count(); ++i)
             if (s.mesh[i] == static_cast<int32_t>(m))
-                throw InputError(file, node_label(s, i) +
-                                           ": mesh vertex with NaN or infinite coordinates");
-        throw InputError(file, "mesh " + std::to_string(m) +
-                                   ": vertex with NaN or infinite coordinates");
+                throw InputError(
+                    file, node_label(s, i) + ": mesh vertex with NaN or infinite coordinates");
+        throw InputError(file,
+                         "mesh " + std::to_string(m) + ": vertex with NaN or infinite coordinates");
     }
     for (size_t i = 0; i < s.node_count(); ++i) {
         if (!finite(s.local[i]))
@@ -69,7 +69,8 @@ void reject_non_finite(const Scene& s, const std::string& file) {
     // starts at (a descendant comes after its ancestors).
     for (size_t i = s.node_count(); i-- > 0;)
         if (!finite(s.local_bounds[i]) || !finite(s.world_bounds[i]))
-            throw InputError(file, node_label(s, i) + ": bounding box holds NaN or infinite values");
+            throw InputError(file,
+                             node_label(s, i) + ": bounding box holds NaN or infinite values");
 }
 
 const std::vector<std::unique_ptr<Importer>>& importers() {
