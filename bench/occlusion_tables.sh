@@ -4,7 +4,9 @@
 # ratios come from the same run on the same (shared, noisy) machine. COMPARE=1 adds
 # --compare-to none (reference image, tie-aware pixel diff, oracle wasted/missed parts).
 # Usage: bench/occlusion_tables.sh CAD2SG_BINARY OUTDIR [FRAMES] [TABLES] [WARMUP]
-#   TABLES: a subset of "t41 t52 t62" (default all). Samples are generated at --scale 1 into
+#   TABLES: a subset of "t41 t52 t62 tchc tfree" (default t41 t52 t62). tchc: picker and bigcity,
+#   odt / oq:0 / vfc / oracle against chc++ and hiz; tfree: bigcity seen from straight above
+#   (nothing occluded: every roof shows), odt / chc++ / hiz against vfc. Samples are generated at --scale 1 into
 #   OUTDIR and converted to .glb once (the STEP import would dominate every run).
 #   WARMUP: bench --warmup (default auto).
 set -euo pipefail
@@ -32,13 +34,33 @@ for t in $TABLES; do
       for s in picker f1 city; do
         gen $s
         p=orbit; [ $s = city ] && p=walk
-        run t52_$s $s.glb $p 1140x755 vfc vfc,oq vfc,odt vfc,oracle
+        run t52_$s $s.glb $p 1140x755 vfc vfc,oq vfc,odt vfc,chc++ vfc,hiz vfc,oracle
       done ;;
     t62)  # Table 6.2 at 800x600: vfc / synchronous oq / odt
       for s in boombox f1 picker bigcity; do
         gen $s
         p=orbit; [ $s = bigcity ] && p=walk
-        run t62_$s $s.glb $p 800x600 vfc vfc,oq vfc,odt vfc,odt,oqany vfc,oracle
+        run t62_$s $s.glb $p 800x600 vfc vfc,oq vfc,odt vfc,odt,oqany vfc,chc++ vfc,hiz vfc,oracle
       done ;;
+    tchc)  # CHC++ and Hi-Z against odt, synchronous oq:0, vfc and the oracle (issue 12 targets)
+      for s in picker bigcity; do
+        gen $s
+        p=orbit; [ $s = bigcity ] && p=walk
+        run tchc_$s $s.glb $p 800x600 vfc,odt vfc,chc++ vfc,hiz vfc,oq vfc vfc,oracle
+      done ;;
+    tfree)  # nothing occluded: bigcity from straight above (a keyframe path over its box)
+      gen bigcity
+      "$B" info bigcity.glb --json bigcity.info.json > /dev/null
+      python3 - bigcity.info.json > top.json <<'PY'
+import json, sys
+b = json.load(open(sys.argv[1]))["bounds"]
+lo, hi = b["min"], b["max"]
+c = [(lo[i] + hi[i]) / 2 for i in range(3)]
+h = hi[1] + 1.2 * max(hi[0] - lo[0], hi[2] - lo[2])
+keys = [{"eye": [c[0] + dx, h, c[2] + dz], "target": [c[0] + dx, lo[1], c[2] + dz + 1e-3 * h], "fov_y": 50}
+        for dx, dz in [(-0.1 * h, 0), (0.1 * h, 0.05 * h), (0, -0.1 * h)]]
+print(json.dumps(keys))
+PY
+      run tfree_bigcity bigcity.glb top.json 800x600 vfc vfc,odt vfc,chc++ vfc,hiz vfc,oracle ;;
   esac
 done

@@ -14,6 +14,8 @@ void add_occlusion_techniques(std::vector<Technique>& t);
 void add_oracle_technique(std::vector<Technique>& t);
 void add_odt_technique(std::vector<Technique>& t);
 void add_zread_technique(std::vector<Technique>& t);
+void add_chc_technique(std::vector<Technique>& t);  // chc.cpp
+void add_hiz_technique(std::vector<Technique>& t);  // hiz.cpp
 /// om, sdb, tc (cpu_avoidance.cpp).
 void add_cpu_avoidance_techniques(std::vector<Technique>& t);
 

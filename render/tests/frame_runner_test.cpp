@@ -35,6 +35,13 @@ TEST(CullSpec, AcceptsValidCombinationsAndRejectsInvalidOnes) {
     EXPECT_NO_THROW(validate_cull_spec("vfc,zread"));
     EXPECT_NO_THROW(validate_cull_spec("vfc,odt"));
     EXPECT_NO_THROW(validate_cull_spec("vfc,odt,oqany"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,chc++"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,backface,chc++,oqany"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,hiz"));
+    EXPECT_THROW(validate_cull_spec("hiz,oq"), UsageError);       // hiz tests with its pyramid
+    EXPECT_THROW(validate_cull_spec("chc++,odt"), UsageError);    // two traversals
+    EXPECT_THROW(validate_cull_spec("chc++:2"), UsageError);
+    EXPECT_THROW(validate_cull_spec("vfc,hiz", false), UsageError);  // needs GL
     EXPECT_THROW(validate_cull_spec("odt,oracle"), UsageError);   // two traversals
     EXPECT_NO_THROW(validate_cull_spec("vfc", false));
     EXPECT_THROW(validate_cull_spec("vfc,oq", false), UsageError);       // needs GL
@@ -203,7 +210,8 @@ TEST_F(RunnerGl, ConservativeTechniquesArePixelIdenticalToNoCulling) {
     const Scene city = make_city_scene(5);
     const std::vector<Camera> vp = random_views(parts, 48, 7), vc = random_views(city, 48, 11);
     for (const char* spec : {"oq", "vfc,backface,oqany", "vfc,stencil", "vfc,zread", "vfc,odt", "vfc,backface,odt,oqany",
-                             "vfc,f2b", "vfc,backface,oracle", "vfc,oq,om,sdb", "vfc,backface,oqany,tc,sdb:4"}) {
+                             "vfc,f2b", "vfc,backface,oracle", "vfc,oq,om,sdb", "vfc,backface,oqany,tc,sdb:4",
+                             "vfc,chc++", "vfc,backface,chc++,oqany", "chc++,stencil", "vfc,hiz", "hiz"}) {
         for (int which = 0; which < 2; ++which) {
             const Scene& s = which ? city : parts;
             const ExactnessReport r = compare_with_none(s, spec, which ? vc : vp, 80, 60);
@@ -228,6 +236,38 @@ TEST_F(RunnerGl, QueriesCullSomethingOnAnOccludedScene) {
     EXPECT_EQ(r.diff, 0);
     EXPECT_GT(r.occluded, 0u);
     EXPECT_LT(r.parts, r.parts_none);
+}
+
+// CHC++ and two-phase Hi-Z keep last frame's visibility: on coherent camera paths (a walk
+// through the city and an orbit of the parts, small steps) that state is used, must still give
+// the image of --cull none on every frame, and must cull (fewer parts drawn). A jump back to
+// the path's start (temporal coherence broken) is included.
+TEST_F(RunnerGl, ChcAndHizArePixelIdenticalOnCoherentPathsAndCull) {
+    const Scene city = make_city_scene(6);
+    const Scene parts = test_scene(300);
+    const CameraPath walk = CameraPath::walk(city.world_bounds[0], {0, 1, 0});
+    const CameraPath orbit = CameraPath::orbit(parts.world_bounds[0], {0, 1, 0});
+    std::vector<Camera> cw, co;
+    for (int i = 0; i < 30; ++i) {
+        const int k = i < 24 ? i : i - 24;  // the last 6 frames jump back to the start
+        cw.push_back(with_clip_planes(walk.frame(k, 60), city.world_bounds[0]));
+        co.push_back(with_clip_planes(orbit.frame(k, 60), parts.world_bounds[0]));
+    }
+    for (const char* spec : {"vfc,chc++", "vfc,hiz"}) {
+        const ExactnessReport w = compare_with_none(city, spec, cw, 160, 120);
+        const ExactnessReport o = compare_with_none(parts, spec, co, 160, 120);
+        std::printf("%-10s city walk: %lld px differ, %llu queries (%llu occluded), parts %llu/%llu; parts orbit: "
+                    "%lld px differ, parts %llu/%llu\n",
+                    spec, (long long)w.diff, (unsigned long long)w.queries, (unsigned long long)w.occluded,
+                    (unsigned long long)w.parts, (unsigned long long)w.parts_none, (long long)o.diff,
+                    (unsigned long long)o.parts, (unsigned long long)o.parts_none);
+        EXPECT_EQ(w.diff, 0) << spec;
+        EXPECT_EQ(w.missed, 0u) << spec;
+        EXPECT_EQ(o.diff, 0) << spec;
+        EXPECT_EQ(o.missed, 0u) << spec;
+        EXPECT_GT(w.occluded, 0u) << spec;
+        EXPECT_LT(w.parts, w.parts_none) << spec;
+    }
 }
 
 // Listing 6.3: max_tests of a frame is 7/10 of the previous frame's batch count (at least 1),

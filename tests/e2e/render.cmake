@@ -32,5 +32,5 @@ if(EXISTS ${_as1})
   # The occlusion techniques on a real assembly (conservative: 0 differing pixels).
   cad2sg_render_test(bench_step_as1_occlusion bench $<TARGET_FILE:cad2sg> ${_as1} ${_render_out}/as1_occlusion
                      --path zoom --frames 6 --size 160x120 --cull vfc,oq --cull vfc,odt --cull vfc,zread
-                     --cull vfc,stencil --cull oracle --up z)
+                     --cull vfc,stencil --cull oracle --cull vfc,chc++ --cull vfc,hiz --up z)
 endif()

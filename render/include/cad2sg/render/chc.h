@@ -1,0 +1,75 @@
+#pragma once
+/// CHC++ (Mattausch, Bittner, Wimmer, "CHC++: Coherent Hierarchical Culling Revisited",
+/// Eurographics 2008) and two-phase Hi-Z: the pure parts that unit tests check without GL.
+/// The traversals themselves are `--cull chc++` (chc.cpp) and `--cull hiz` (hiz.cpp).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace cad2sg::render {
+
+// --- CHC++ multiqueries (paper section 4.3) -----------------------------------------------
+
+/// Probability that a node found invisible in each of the last `frames_invisible` frames
+/// (>= 1) stays invisible in this one: the paper's fit p(i) = 0.99 - 0.7 e^(-i).
+[[nodiscard]] double chc_stay_invisible_probability(int frames_invisible);
+
+/// Splits a queue of previously invisible nodes, given their stay-invisible probabilities `p`
+/// in queue order (sort it by decreasing p first for the paper's grouping), into consecutive
+/// multiqueries. The cost of a multiquery M in queries is C(M) = 1 + (1 - prod_{i in M} p_i)|M|
+/// (one query, plus one per node when it answers visible); its value is |M| / C(M) (single
+/// queries saved per query spent). Each group is the prefix of what is left that maximizes the
+/// value (the first maximum), at most `max_group` nodes. Appends the group sizes to `sizes`.
+void chc_multiquery_sizes(std::span<const double> p, std::vector<uint32_t>& sizes, uint32_t max_group = 256);
+
+// --- Hi-Z (two-phase hierarchical depth test) ------------------------------------------------
+
+/// The depth convention every Hi-Z comparison goes through (one place): window depth in [0,1]
+/// from NDC z by the GL default depth range (ndc * 0.5 + 0.5); `reversed` (reverse-Z: near = 1,
+/// far = 0, test GREATER) flips the pyramid's reduction from max to min and the comparison.
+/// Taken from SceneRenderer::depth_reversed().
+struct DepthConvention {
+    bool reversed = false;
+    /// Margin of a "hidden" verdict in window depth (16 units of a 24-bit depth buffer): covers
+    /// the depth buffer's rounding and the GL's float arithmetic, beyond the query box's inflation.
+    static constexpr double kMargin = 1.0 / double(1 << 20);
+    /// The cleared (farthest) depth.
+    [[nodiscard]] float farthest() const { return reversed ? 0.0f : 1.0f; }
+    /// The farther of two depths (the pyramid's reduction).
+    [[nodiscard]] float farther(float a, float b) const { return reversed ? (a < b ? a : b) : (a > b ? a : b); }
+    /// The nearer of two depths.
+    [[nodiscard]] double nearer(double a, double b) const { return reversed ? (a > b ? a : b) : (a < b ? a : b); }
+    [[nodiscard]] static double window_depth(double ndc_z) { return ndc_z * 0.5 + 0.5; }
+    /// True when geometry whose nearest window depth is `box_nearest` lies behind everything
+    /// drawn over an area whose farthest drawn depth is `area_farthest` (strictly, by kMargin).
+    [[nodiscard]] bool hidden(double box_nearest, float area_farthest) const {
+        return reversed ? box_nearest < double(area_farthest) - kMargin : box_nearest > double(area_farthest) + kMargin;
+    }
+};
+
+/// A farthest-depth pyramid (max for the usual convention): level 0 is the depth buffer, each
+/// level above keeps the farthest of the 2x2 texels below (odd sizes round up: the last
+/// column/row reduces what exists). farthest() answers for a pixel rectangle from the level
+/// where it spans at most 4x4 texels, so a query costs at most 16 reads.
+class DepthPyramid {
+public:
+    /// `depth`: w*h window depths, rows bottom to top (glReadPixels order).
+    void build(std::span<const float> depth, int w, int h, DepthConvention dc);
+    /// The farthest depth over pixels [x0,x1) x [y0,y1) (clamped to the buffer; a conservative
+    /// bound: it may come from texels a little outside the rectangle).
+    [[nodiscard]] float farthest(int x0, int y0, int x1, int y1) const;
+    [[nodiscard]] int levels() const { return int(level_w_.size()); }
+    [[nodiscard]] int level_width(int l) const { return level_w_[size_t(l)]; }
+    [[nodiscard]] int level_height(int l) const { return level_h_[size_t(l)]; }
+    [[nodiscard]] float at(int l, int x, int y) const {
+        return data_[level_off_[size_t(l)] + size_t(y) * size_t(level_w_[size_t(l)]) + size_t(x)];
+    }
+
+private:
+    DepthConvention dc_;
+    std::vector<float> data_;
+    std::vector<int> level_w_, level_h_;
+    std::vector<size_t> level_off_;
+};
+
+}  // namespace cad2sg::render

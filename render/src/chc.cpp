@@ -1,0 +1,292 @@
+// CHC++: coherent hierarchical culling revisited (Mattausch, Bittner, Wimmer, Eurographics
+// 2008), on the frame runner (issue 12 section 2, "beyond the thesis").
+//
+// What is kept from the paper, and how it maps onto Frame:
+//  * previous-frame visibility per node (vis_stamp_: the run in which the node was last found
+//    visible; a visible leaf pulls visibility up to its ancestors);
+//  * a front-to-back traversal (a priority queue on the nearest box distance, thesis 4.5);
+//  * previously visible interior nodes are traversed without a query; previously visible
+//    leaves are drawn at once and, when their re-query is due, queried just before they are
+//    drawn (the query sees what lies in front of them; its answer only decides the next
+//    frame); the re-query is randomized: after a query a visible leaf skips 2-4 frames
+//    (TemporalCoherence::skip_frames, spread by a hash like `tc`);
+//  * previously invisible nodes wait in the i-queue and are issued as multiqueries
+//    (Frame::issue_test_group) sized by the paper's cost model (chc_multiquery_sizes); a
+//    multiquery that answers visible is split into single queries;
+//  * results are consumed when ready (the test's non-blocking ready(): GL_QUERY_RESULT_AVAILABLE
+//    for oq/oqany), and waited for only when nothing else is left to do;
+//  * tight bounds = the node's own (inflated) box.
+// Conservative: a node is skipped only when its own query (against a prefix of this frame's
+// drawing) says occluded; every node found visible is drawn in the same frame, so the image
+// equals --cull none. The kept state is a hint only (no world data is cached), so a moving
+// scene (FrameRunner::scene_moved) needs nothing from this traversal.
+#include <algorithm>
+#include <cmath>
+
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/render/chc.h"
+#include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/temporal_coherence.h"
+#include "occlusion_techniques.h"
+
+namespace cad2sg::render {
+
+double chc_stay_invisible_probability(int frames_invisible) {
+    return 0.99 - 0.7 * std::exp(-double(std::max(1, frames_invisible)));
+}
+
+void chc_multiquery_sizes(std::span<const double> p, std::vector<uint32_t>& sizes, uint32_t max_group) {
+    size_t k = 0;
+    max_group = std::max<uint32_t>(1, max_group);
+    while (k < p.size()) {
+        double stay = 1.0, best = -1.0;
+        uint32_t best_n = 1;
+        for (uint32_t n = 1; n <= max_group && k + n <= p.size(); ++n) {
+            stay *= p[k + n - 1];
+            const double value = double(n) / (1.0 + (1.0 - stay) * double(n));
+            if (value > best) {
+                best = value;
+                best_n = n;
+            }
+        }
+        sizes.push_back(best_n);
+        k += best_n;
+    }
+}
+
+namespace {
+
+class ChcTraversal final : public Traversal {
+public:
+    std::string name() const override { return "chc++"; }
+    void prepare(const Scene& s) override {
+        const size_t n = s.node_count();
+        vis_stamp_.assign(n, 0);
+        next_query_.assign(n, 0);
+        inv_frames_.assign(n, 1);
+        run_ = 1;
+    }
+
+    void run(Frame& fr) override {
+        const Scene& s = fr.scene();
+        if (s.node_count() == 0) return;
+        if (vis_stamp_.size() != s.node_count()) prepare(s);
+        cur_ = ++run_;
+        heap_.clear();
+        iq_.clear();
+        queue_.clear();
+        groups_.clear();
+        qhead_ = 0;
+        Entry root;
+        root.node = 0;
+        root.dist = fr.nearest_distance(0);
+        fr.root_states(root.state);
+        push(root);
+        for (;;) {
+            // Results that are ready; wait for one only when nothing else is left.
+            while (qhead_ < queue_.size()) {
+                const bool idle = heap_.empty() && iq_.empty();
+                if (!idle && !fr.test_ready(queue_[qhead_].ticket)) break;
+                const Pending q = queue_[qhead_++];
+                handle(fr, q);
+            }
+            if (!heap_.empty()) {
+                std::pop_heap(heap_.begin(), heap_.end(), farther);
+                const Entry e = heap_.back();
+                heap_.pop_back();
+                visit(fr, e);
+                if (iq_.size() >= kIQueueBatch) issue_invisible(fr);
+                continue;
+            }
+            if (!iq_.empty()) {
+                issue_invisible(fr);
+                continue;
+            }
+            if (qhead_ >= queue_.size()) break;
+        }
+    }
+
+private:
+    static constexpr size_t kIQueueBatch = 64;  ///< issue the i-queue when it holds this many
+    struct Entry {
+        double dist = 0.0;
+        uint32_t node = 0;
+        uint32_t state[CullPipeline::kMaxStages]{};  ///< inherited (heap) / handed down (queues)
+    };
+    enum class Kind : uint8_t { VisibleLeaf, Invisible };
+    struct Pending {
+        TestTicket ticket = 0;
+        Kind kind = Kind::Invisible;
+        uint32_t first = 0, count = 0;  ///< VisibleLeaf: first = node; Invisible: range of groups_
+    };
+    static bool farther(const Entry& a, const Entry& b) {
+        return a.dist != b.dist ? a.dist > b.dist : a.node > b.node;
+    }
+    void push(const Entry& e) {
+        heap_.push_back(e);
+        std::push_heap(heap_.begin(), heap_.end(), farther);
+    }
+    static bool is_part(const Scene& s, uint32_t n) { return s.kind[n] == NodeKind::Geometry && s.mesh[n] >= 0; }
+    [[nodiscard]] bool was_visible(uint32_t n) const { return vis_stamp_[n] == cur_ - 1; }
+
+    /// Marks `n` visible this frame and pulls visibility up to its ancestors.
+    void mark_visible(const Scene& s, uint32_t n) {
+        for (int64_t a = n; a >= 0 && vis_stamp_[size_t(a)] != cur_; a = s.parent[size_t(a)]) vis_stamp_[size_t(a)] = cur_;
+        inv_frames_[n] = 0;
+    }
+
+    /// A node known visible: its part is drawn (and marked), its children pushed.
+    void traverse(Frame& fr, const Entry& e) {
+        const Scene& s = fr.scene();
+        if (is_part(s, e.node)) {
+            fr.draw(e.node);
+            mark_visible(s, e.node);
+        }
+        const uint32_t end = e.node + s.subtree_size[e.node];
+        Entry ch;
+        std::copy_n(e.state, CullPipeline::kMaxStages, ch.state);
+        for (uint32_t c = e.node + 1; c < end; c += s.subtree_size[c]) {
+            ch.node = c;
+            ch.dist = fr.nearest_distance(c);
+            push(ch);
+        }
+    }
+
+    void visit(Frame& fr, const Entry& in) {
+        const Scene& s = fr.scene();
+        Entry e = in;
+        if (!fr.cull_stages(in.node, in.state, e.state)) return;
+        const uint32_t n = e.node;
+        const bool leaf = s.subtree_size[n] == 1;
+        if (was_visible(n) && !leaf) {  // previously visible interior node: no query
+            traverse(fr, e);
+            return;
+        }
+        if (was_visible(n) && next_query_[n] > cur_) {  // visible leaf, re-query not due
+            traverse(fr, e);
+            if (!is_part(s, n)) mark_visible(s, n);
+            return;
+        }
+        const Verdict v = fr.avoid(n);
+        if (v != Verdict::Unknown) {
+            fr.report(n, v == Verdict::Visible, false);
+            if (v == Verdict::Visible) {
+                if (!is_part(s, n) && leaf) mark_visible(s, n);
+                traverse(fr, e);
+            }
+            return;
+        }
+        if (was_visible(n)) {
+            // Visible leaf, re-query due: the query goes before the leaf is drawn (drawn, its own
+            // depth would pass any query of its box); it only decides the next frame.
+            fr.flush();
+            Pending q;
+            q.kind = Kind::VisibleLeaf;
+            q.first = n;
+            q.ticket = fr.issue_test(n);
+            queue_.push_back(q);
+            fr.draw(n);
+            return;
+        }
+        iq_.push_back(e);
+    }
+
+    /// Issues the i-queue as multiqueries (paper 4.3), nodes invisible longest first.
+    void issue_invisible(Frame& fr) {
+        fr.flush();  // the queries must see every part drawn so far
+        std::stable_sort(iq_.begin(), iq_.end(),
+                         [&](const Entry& a, const Entry& b) { return inv_frames_[a.node] > inv_frames_[b.node]; });
+        probs_.clear();
+        for (const Entry& e : iq_) probs_.push_back(chc_stay_invisible_probability(inv_frames_[e.node]));
+        sizes_.clear();
+        const bool groups = fr.test()->supports_groups();
+        if (groups)
+            chc_multiquery_sizes(probs_, sizes_);
+        else
+            sizes_.assign(iq_.size(), 1);
+        size_t k = 0;
+        for (const uint32_t sz : sizes_) {
+            Pending q;
+            q.kind = Kind::Invisible;
+            q.first = uint32_t(groups_.size());
+            q.count = sz;
+            ids_.clear();
+            for (uint32_t j = 0; j < sz; ++j) {
+                groups_.push_back(iq_[k + j]);
+                ids_.push_back(iq_[k + j].node);
+            }
+            q.ticket = sz == 1 ? fr.issue_test(ids_[0]) : fr.issue_test_group(ids_);
+            queue_.push_back(q);
+            k += sz;
+        }
+        ++fr.stats().batches;
+        iq_.clear();
+    }
+
+    void handle(Frame& fr, const Pending& q) {
+        const Scene& s = fr.scene();
+        const bool visible = fr.test_visible(q.ticket);
+        if (q.kind == Kind::VisibleLeaf) {
+            fr.report(q.first, visible, true);
+            if (visible) {
+                mark_visible(s, q.first);
+                next_query_[q.first] = cur_ + int64_t(TemporalCoherence::skip_frames(q.first, cur_));
+            }
+            return;
+        }
+        if (!visible) {
+            for (uint32_t j = 0; j < q.count; ++j) {
+                const uint32_t n = groups_[q.first + j].node;
+                fr.report(n, false, true);
+                inv_frames_[n] = std::min(inv_frames_[n] + 1, 1 << 20);
+            }
+            return;
+        }
+        if (q.count == 1) {
+            const Entry e = groups_[q.first];
+            fr.report(e.node, true, true);
+            next_query_[e.node] = cur_ + int64_t(TemporalCoherence::skip_frames(e.node, cur_));
+            if (s.subtree_size[e.node] == 1 && !is_part(s, e.node)) mark_visible(s, e.node);
+            traverse(fr, e);
+            return;
+        }
+        // A multiquery answered visible: query its nodes one by one (paper 4.3).
+        fr.flush();
+        for (uint32_t j = 0; j < q.count; ++j) {
+            Pending one;
+            one.kind = Kind::Invisible;
+            one.first = q.first + j;
+            one.count = 1;
+            one.ticket = fr.issue_test(groups_[q.first + j].node);
+            queue_.push_back(one);
+        }
+    }
+
+    std::vector<int64_t> vis_stamp_, next_query_;
+    std::vector<int> inv_frames_;
+    int64_t run_ = 1, cur_ = 1;
+    std::vector<Entry> heap_, iq_, groups_;
+    std::vector<Pending> queue_;
+    size_t qhead_ = 0;
+    std::vector<double> probs_;
+    std::vector<uint32_t> sizes_, ids_;
+};
+
+}  // namespace
+
+void add_chc_technique(std::vector<Technique>& t) {
+    Technique c;
+    c.name = "chc++";
+    c.kind = Technique::Kind::Traversal;
+    c.needs_gl = true;
+    c.needs_test = true;
+    c.help = "CHC++ (Mattausch et al. 2008): last frame's visibility, asynchronous queries, multiqueries "
+             "of invisible nodes, randomized re-query (test oq:0 unless oqany/oq:N is given)";
+    c.make_traversal = [](const std::string& arg, const TechniqueEnv&) -> std::unique_ptr<Traversal> {
+        if (!arg.empty()) throw UsageError("--cull: 'chc++' takes no ':' argument");
+        return std::make_unique<ChcTraversal>();
+    };
+    t.push_back(std::move(c));
+}
+
+}  // namespace cad2sg::render

@@ -1,0 +1,225 @@
+// Two-phase Hi-Z culling (hierarchical z-buffer, Greene, Kass, Miller 1993; the two-phase
+// GPU-driven form of Haar and Aaltonen, "GPU-Driven Rendering Pipelines", SIGGRAPH 2015), on
+// the frame runner (issue 12 section 2, "beyond the thesis").
+//
+//  Phase 1 draws the parts visible in the last frame that pass the immediate stages (a walk
+//          that enters only last frame's visible subtrees).
+//  Pyramid: the depth buffer is read back (SceneRenderer::read_depth) and reduced on the CPU
+//          to a farthest-depth pyramid (DepthPyramid). On llvmpipe the GL's "GPU" is these same
+//          CPU cores, so a compute-shader reduction buys no parallelism the read-back lacks; a
+//          compute path is not built (see docs/benchmarks-occlusion.md for the measured cost).
+//  Phase 2 walks the whole hierarchy front to back in pre-order: a node whose inflated query
+//          box lies behind the pyramid's farthest depth over its screen rectangle is skipped
+//          with its subtree; a visible part not drawn yet is drawn and joins next frame's set.
+// Conservative: the pyramid holds only depth drawn this frame (a prefix of the final image's
+// depth, which only gets nearer), the box's nearest depth is exact at a box corner (the
+// projection is monotonic in view depth), boxes are inflated like query boxes
+// (inflate_query_box) and compared with a margin (DepthConvention::kMargin); boxes crossing the
+// near plane or holding the eye are visible without a test. So the image equals --cull none.
+// Phase-1 parts are re-tested at random (after 2-4 frames, TemporalCoherence::skip_frames):
+// a drawn part always passes a pyramid holding its own depth, so without that re-test a part
+// that became hidden would stay in the set until it left the frustum.
+// Every depth comparison goes through DepthConvention, taken from SceneRenderer::depth_reversed().
+// The kept state is a hint only (no world data cached): moving scenes need nothing from here.
+#include <algorithm>
+#include <chrono>
+
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/render/chc.h"
+#include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/renderer.h"
+#include "cad2sg/render/temporal_coherence.h"
+#include "occlusion_techniques.h"
+
+namespace cad2sg::render {
+
+void DepthPyramid::build(std::span<const float> depth, int w, int h, DepthConvention dc) {
+    dc_ = dc;
+    level_w_.clear();
+    level_h_.clear();
+    level_off_.clear();
+    data_.assign(depth.begin(), depth.begin() + std::ptrdiff_t(size_t(std::max(0, w)) * size_t(std::max(0, h))));
+    if (w <= 0 || h <= 0) return;
+    level_w_.push_back(w);
+    level_h_.push_back(h);
+    level_off_.push_back(0);
+    while (level_w_.back() > 1 || level_h_.back() > 1) {
+        const int pw = level_w_.back(), ph = level_h_.back();
+        const int lw = (pw + 1) / 2, lh = (ph + 1) / 2;
+        const size_t po = level_off_.back(), off = data_.size();
+        data_.resize(off + size_t(lw) * size_t(lh));
+        for (int y = 0; y < lh; ++y)
+            for (int x = 0; x < lw; ++x) {
+                const int x0 = 2 * x, y0 = 2 * y, x1 = std::min(2 * x + 1, pw - 1), y1 = std::min(2 * y + 1, ph - 1);
+                const float* r0 = &data_[po + size_t(y0) * size_t(pw)];
+                const float* r1 = &data_[po + size_t(y1) * size_t(pw)];
+                data_[off + size_t(y) * size_t(lw) + size_t(x)] =
+                    dc.farther(dc.farther(r0[x0], r0[x1]), dc.farther(r1[x0], r1[x1]));
+            }
+        level_w_.push_back(lw);
+        level_h_.push_back(lh);
+        level_off_.push_back(off);
+    }
+}
+
+float DepthPyramid::farthest(int x0, int y0, int x1, int y1) const {
+    if (level_w_.empty()) return dc_.farthest();
+    x0 = std::max(x0, 0);
+    y0 = std::max(y0, 0);
+    x1 = std::min(x1, level_w_[0]);
+    y1 = std::min(y1, level_h_[0]);
+    if (x1 <= x0 || y1 <= y0) return dc_.farthest();
+    // The lowest level where the rectangle spans at most 4 x 4 texels.
+    int l = 0;
+    while (l + 1 < levels() && (((x1 - 1) >> l) - (x0 >> l) >= 4 || ((y1 - 1) >> l) - (y0 >> l) >= 4)) ++l;
+    float r = dc_.reversed ? 1.0f : 0.0f;  // the nearest possible: any texel is farther
+    for (int y = y0 >> l; y <= (y1 - 1) >> l; ++y)
+        for (int x = x0 >> l; x <= (x1 - 1) >> l; ++x) r = dc_.farther(r, at(l, x, y));
+    return r;
+}
+
+namespace {
+
+class HizTraversal final : public Traversal {
+public:
+    explicit HizTraversal(SceneRenderer* r) : renderer_(r) {}
+    std::string name() const override { return "hiz"; }
+    void prepare(const Scene& s) override {
+        vis_stamp_.assign(s.node_count(), 0);
+        recheck_.assign(s.node_count(), 0);
+        run_ = 1;
+    }
+
+    void run(Frame& fr) override {
+        const Scene& s = fr.scene();
+        const uint32_t n = uint32_t(s.node_count());
+        if (n == 0) return;
+        if (vis_stamp_.size() != n) prepare(s);
+        cur_ = ++run_;
+        const FrameContext& f = fr.context();
+        const DepthConvention dc{renderer_ && renderer_->depth_reversed()};
+
+        // Phase 1: last frame's visible parts (not due for a re-test), in pre-order.
+        walk(fr, /*phase1=*/true, dc);
+        fr.flush();
+
+        // The pyramid of what phase 1 drew.
+        if (renderer_) {
+            const auto t0 = std::chrono::steady_clock::now();
+            depth_.resize(size_t(f.width) * size_t(f.height));
+            renderer_->read_depth(0, 0, f.width, f.height, depth_.data());
+            pyramid_.build(depth_, f.width, f.height, dc);
+            fr.stats().query_wait_ms +=
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        } else {
+            pyramid_.build({}, 0, 0, dc);
+        }
+        ++fr.stats().batches;
+
+        // Phase 2: everything else against the pyramid.
+        walk(fr, /*phase1=*/false, dc);
+    }
+
+private:
+    struct Entry {
+        uint32_t end;
+        uint32_t state[CullPipeline::kMaxStages];
+    };
+    static bool is_part(const Scene& s, uint32_t i) { return s.kind[i] == NodeKind::Geometry && s.mesh[i] >= 0; }
+    void mark_visible(const Scene& s, uint32_t i) {
+        for (int64_t a = i; a >= 0 && vis_stamp_[size_t(a)] != cur_; a = s.parent[size_t(a)]) vis_stamp_[size_t(a)] = cur_;
+    }
+
+    /// True when node i's inflated box lies behind the pyramid over its screen rectangle.
+    bool hidden(Frame& fr, uint32_t i, const DepthConvention& dc) {
+        const Aabb q = fr.query_box(i);
+        if (q.empty()) return true;
+        const FrameContext& f = fr.context();
+        const ScreenBox sb = project_box(q, f.clip_from_world, f.width, f.height);
+        if (!sb.visible) return true;  // behind the eye or outside the viewport: nothing shows
+        // Nearest window depth of the box: at a corner (all in front of the near plane here,
+        // needs_no_test was false), the perspective depth being monotonic in view depth.
+        double nearest = dc.reversed ? -1.0 : 2.0;
+        for (int k = 0; k < 8; ++k) {
+            const glm::dvec4 c = f.clip_from_world * glm::dvec4((k & 1) ? q.max.x : q.min.x,
+                                                                (k & 2) ? q.max.y : q.min.y,
+                                                                (k & 4) ? q.max.z : q.min.z, 1.0);
+            nearest = dc.nearer(nearest, DepthConvention::window_depth(c.z / c.w));
+        }
+        return dc.hidden(nearest, pyramid_.farthest(sb.x0, sb.y0, sb.x1, sb.y1));
+    }
+
+    void walk(Frame& fr, bool phase1, const DepthConvention& dc) {
+        const Scene& s = fr.scene();
+        const uint32_t n = uint32_t(s.node_count());
+        stack_.clear();
+        Entry root{n, {}};
+        fr.root_states(root.state);
+        stack_.push_back(root);
+        uint32_t i = 0;
+        while (i < n) {
+            while (stack_.back().end <= i) stack_.pop_back();
+            const bool was_visible = vis_stamp_[i] == cur_ - 1;
+            const bool part = is_part(s, i);
+            if (phase1 && !was_visible) {  // phase 1 enters last frame's visible subtrees only
+                i += s.subtree_size[i];
+                continue;
+            }
+            Entry e;
+            if (!fr.cull_stages(i, stack_.back().state, e.state)) {
+                i += s.subtree_size[i];
+                continue;
+            }
+            if (phase1) {
+                if (part && recheck_[i] > cur_) {
+                    fr.draw(i);
+                    mark_visible(s, i);
+                }
+            } else if (!(part && fr.was_drawn(i))) {
+                const bool visible = fr.needs_no_test(i) || !hidden(fr, i, dc);
+                ++fr.stats().queries;
+                ++(visible ? fr.stats().queries_visible : fr.stats().queries_occluded);
+                if (!visible) {
+                    i += s.subtree_size[i];
+                    continue;
+                }
+                if (part) {
+                    fr.draw(i);
+                    mark_visible(s, i);
+                    recheck_[i] = cur_ + 1 + int64_t(TemporalCoherence::skip_frames(i, cur_));
+                }
+            }
+            if (s.subtree_size[i] > 1) {
+                e.end = i + s.subtree_size[i];
+                stack_.push_back(e);
+            }
+            ++i;
+        }
+    }
+
+    SceneRenderer* renderer_;
+    std::vector<int64_t> vis_stamp_, recheck_;
+    int64_t run_ = 1, cur_ = 1;
+    std::vector<Entry> stack_;
+    std::vector<float> depth_;
+    DepthPyramid pyramid_;
+};
+
+}  // namespace
+
+void add_hiz_technique(std::vector<Technique>& t) {
+    Technique h;
+    h.name = "hiz";
+    h.kind = Technique::Kind::Traversal;
+    h.needs_gl = true;
+    h.forbids_test = true;
+    h.help = "two-phase Hi-Z: last frame's visible parts, a farthest-depth pyramid of them, the rest "
+             "tested against it (conservative; combines only with immediate stages)";
+    h.make_traversal = [](const std::string& arg, const TechniqueEnv& env) -> std::unique_ptr<Traversal> {
+        if (!arg.empty()) throw UsageError("--cull: 'hiz' takes no ':' argument");
+        return std::make_unique<HizTraversal>(env.renderer);
+    };
+    t.push_back(std::move(h));
+}
+
+}  // namespace cad2sg::render
