@@ -84,8 +84,17 @@ public:
         push(root);
         for (;;) {
             // Results that are ready; wait for one only when nothing else is left.
+            bool polled = false;
             while (qhead_ < queue_.size()) {
                 const bool idle = heap_.empty() && iq_.empty();
+                if (!idle && !polled) {
+                    // Polling is not free: on llvmpipe an unfinished query's availability check
+                    // flushes the GL's command stream (llvmpipe_get_query_result), which cuts
+                    // the draws into small scenes. Poll every kPollEvery visited nodes only.
+                    if (++since_poll_ < kPollEvery) break;
+                    since_poll_ = 0;
+                    polled = true;
+                }
                 if (!idle && !fr.test_ready(queue_[qhead_].ticket)) break;
                 const Pending q = queue_[qhead_++];
                 handle(fr, q);
@@ -108,6 +117,9 @@ public:
 
 private:
     static constexpr size_t kIQueueBatch = 64;  ///< issue the i-queue when it holds this many
+    /// Visited nodes between two readiness polls. Measured on picker, 800x600, orbit, llvmpipe
+    /// (shared machine): polling every node cost ~20 ms of CPU per frame, every 64 ~7 ms.
+    static constexpr int kPollEvery = 64;
     struct Entry {
         double dist = 0.0;
         uint32_t node = 0;
@@ -268,6 +280,7 @@ private:
     std::vector<Entry> heap_, iq_, groups_;
     std::vector<Pending> queue_;
     size_t qhead_ = 0;
+    int since_poll_ = 0;
     std::vector<double> probs_;
     std::vector<uint32_t> sizes_, ids_;
 };

@@ -8,9 +8,11 @@
 //          to a farthest-depth pyramid (DepthPyramid). On llvmpipe the GL's "GPU" is these same
 //          CPU cores, so a compute-shader reduction buys no parallelism the read-back lacks; a
 //          compute path is not built (see docs/benchmarks-occlusion.md for the measured cost).
-//  Phase 2 walks the whole hierarchy front to back in pre-order: a node whose inflated query
-//          box lies behind the pyramid's farthest depth over its screen rectangle is skipped
-//          with its subtree; a visible part not drawn yet is drawn and joins next frame's set.
+//  Phase 2 walks the whole hierarchy front to back (a priority queue on the nearest box
+//          distance): a node whose inflated query box lies behind the pyramid's farthest depth
+//          over its screen rectangle is skipped with its subtree; a visible part not drawn yet
+//          is drawn and joins next frame's set. After every max(32, phase-1 parts / 2) parts
+//          drawn in phase 2 the pyramid is rebuilt (cold start, camera jumps).
 // Conservative: the pyramid holds only depth drawn this frame (a prefix of the final image's
 // depth, which only gets nearer), the box's nearest depth is exact at a box corner (the
 // projection is monotonic in view depth), boxes are inflated like query boxes
@@ -69,9 +71,9 @@ float DepthPyramid::farthest(int x0, int y0, int x1, int y1) const {
     x1 = std::min(x1, level_w_[0]);
     y1 = std::min(y1, level_h_[0]);
     if (x1 <= x0 || y1 <= y0) return dc_.farthest();
-    // The lowest level where the rectangle spans at most 4 x 4 texels.
+    // The lowest level where the rectangle spans at most kSpan x kSpan texels.
     int l = 0;
-    while (l + 1 < levels() && (((x1 - 1) >> l) - (x0 >> l) >= 4 || ((y1 - 1) >> l) - (y0 >> l) >= 4)) ++l;
+    while (l + 1 < levels() && (((x1 - 1) >> l) - (x0 >> l) >= kSpan || ((y1 - 1) >> l) - (y0 >> l) >= kSpan)) ++l;
     float r = dc_.reversed ? 1.0f : 0.0f;  // the nearest possible: any texel is farther
     for (int y = y0 >> l; y <= (y1 - 1) >> l; ++y)
         for (int x = x0 >> l; x <= (x1 - 1) >> l; ++x) r = dc_.farther(r, at(l, x, y));
@@ -96,28 +98,56 @@ public:
         if (n == 0) return;
         if (vis_stamp_.size() != n) prepare(s);
         cur_ = ++run_;
-        const FrameContext& f = fr.context();
         const DepthConvention dc{renderer_ && renderer_->depth_reversed()};
 
         // Phase 1: last frame's visible parts (not due for a re-test), in pre-order.
-        walk(fr, /*phase1=*/true, dc);
+        phase1(fr);
         fr.flush();
 
-        // The pyramid of what phase 1 drew.
-        if (renderer_) {
-            const auto t0 = std::chrono::steady_clock::now();
-            depth_.resize(size_t(f.width) * size_t(f.height));
-            renderer_->read_depth(0, 0, f.width, f.height, depth_.data());
-            pyramid_.build(depth_, f.width, f.height, dc);
-            fr.stats().query_wait_ms +=
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        } else {
-            pyramid_.build({}, 0, 0, dc);
-        }
-        ++fr.stats().batches;
+        build_pyramid(fr, dc);
 
-        // Phase 2: everything else against the pyramid.
-        walk(fr, /*phase1=*/false, dc);
+        // Phase 2: everything else against the pyramid, front to back (thesis 4.5's order), the
+        // pyramid rebuilt when phase 2 has drawn many parts (a cold start or a jump of the
+        // camera: last frame's set says little, and a pyramid of nothing culls nothing).
+        const Scene& sc = s;
+        const size_t rebuild_after = std::max<size_t>(kRebuildMin, fr.drawn().size() / 2);
+        size_t since_build = 0;
+        heap_.clear();
+        HeapEntry root;
+        root.node = 0;
+        root.dist = fr.nearest_distance(0);
+        fr.root_states(root.state);
+        push(root);
+        while (!heap_.empty()) {
+            std::pop_heap(heap_.begin(), heap_.end(), farther);
+            const HeapEntry e = heap_.back();
+            heap_.pop_back();
+            HeapEntry child;
+            if (!fr.cull_stages(e.node, e.state, child.state)) continue;
+            const bool part = is_part(sc, e.node);
+            if (!(part && fr.was_drawn(e.node))) {
+                const bool visible = fr.needs_no_test(e.node) || !hidden(fr, e.node, dc);
+                ++fr.stats().queries;
+                ++(visible ? fr.stats().queries_visible : fr.stats().queries_occluded);
+                if (!visible) continue;
+                if (part) {
+                    fr.draw(e.node);
+                    mark_visible(sc, e.node);
+                    recheck_[e.node] = cur_ + 1 + int64_t(TemporalCoherence::skip_frames(e.node, cur_));
+                    if (++since_build >= rebuild_after && !heap_.empty()) {
+                        fr.flush();
+                        build_pyramid(fr, dc);
+                        since_build = 0;
+                    }
+                }
+            }
+            const uint32_t end = e.node + sc.subtree_size[e.node];
+            for (uint32_t c = e.node + 1; c < end; c += sc.subtree_size[c]) {
+                child.node = c;
+                child.dist = fr.nearest_distance(c);
+                push(child);
+            }
+        }
     }
 
 private:
@@ -149,7 +179,26 @@ private:
         return dc.hidden(nearest, pyramid_.farthest(sb.x0, sb.y0, sb.x1, sb.y1));
     }
 
-    void walk(Frame& fr, bool phase1, const DepthConvention& dc) {
+    /// Reads the depth buffer back and reduces it (timed as query_wait_ms: the read waits
+    /// for the GL to finish the frame so far; counted as a batch).
+    void build_pyramid(Frame& fr, const DepthConvention& dc) {
+        const FrameContext& f = fr.context();
+        if (!renderer_) {
+            pyramid_.build({}, 0, 0, dc);
+            return;
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        depth_.resize(size_t(f.width) * size_t(f.height));
+        renderer_->read_depth(0, 0, f.width, f.height, depth_.data());
+        pyramid_.build(depth_, f.width, f.height, dc);
+        fr.stats().query_wait_ms +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        ++fr.stats().batches;
+    }
+
+    /// Phase 1: a pre-order walk into last frame's visible subtrees only, drawing their parts
+    /// that pass the immediate stages and are not due for a re-test.
+    void phase1(Frame& fr) {
         const Scene& s = fr.scene();
         const uint32_t n = uint32_t(s.node_count());
         stack_.clear();
@@ -159,35 +208,14 @@ private:
         uint32_t i = 0;
         while (i < n) {
             while (stack_.back().end <= i) stack_.pop_back();
-            const bool was_visible = vis_stamp_[i] == cur_ - 1;
-            const bool part = is_part(s, i);
-            if (phase1 && !was_visible) {  // phase 1 enters last frame's visible subtrees only
-                i += s.subtree_size[i];
-                continue;
-            }
             Entry e;
-            if (!fr.cull_stages(i, stack_.back().state, e.state)) {
+            if (vis_stamp_[i] != cur_ - 1 || !fr.cull_stages(i, stack_.back().state, e.state)) {
                 i += s.subtree_size[i];
                 continue;
             }
-            if (phase1) {
-                if (part && recheck_[i] > cur_) {
-                    fr.draw(i);
-                    mark_visible(s, i);
-                }
-            } else if (!(part && fr.was_drawn(i))) {
-                const bool visible = fr.needs_no_test(i) || !hidden(fr, i, dc);
-                ++fr.stats().queries;
-                ++(visible ? fr.stats().queries_visible : fr.stats().queries_occluded);
-                if (!visible) {
-                    i += s.subtree_size[i];
-                    continue;
-                }
-                if (part) {
-                    fr.draw(i);
-                    mark_visible(s, i);
-                    recheck_[i] = cur_ + 1 + int64_t(TemporalCoherence::skip_frames(i, cur_));
-                }
+            if (is_part(s, i) && recheck_[i] > cur_) {
+                fr.draw(i);
+                mark_visible(s, i);
             }
             if (s.subtree_size[i] > 1) {
                 e.end = i + s.subtree_size[i];
@@ -196,6 +224,21 @@ private:
             ++i;
         }
     }
+
+    static constexpr size_t kRebuildMin = 32;  ///< phase-2 parts drawn before a pyramid rebuild
+    struct HeapEntry {
+        double dist = 0.0;
+        uint32_t node = 0;
+        uint32_t state[CullPipeline::kMaxStages]{};
+    };
+    static bool farther(const HeapEntry& a, const HeapEntry& b) {
+        return a.dist != b.dist ? a.dist > b.dist : a.node > b.node;
+    }
+    void push(const HeapEntry& e) {
+        heap_.push_back(e);
+        std::push_heap(heap_.begin(), heap_.end(), farther);
+    }
+    std::vector<HeapEntry> heap_;
 
     SceneRenderer* renderer_;
     std::vector<int64_t> vis_stamp_, recheck_;

@@ -50,9 +50,12 @@ struct DepthConvention {
 /// A farthest-depth pyramid (max for the usual convention): level 0 is the depth buffer, each
 /// level above keeps the farthest of the 2x2 texels below (odd sizes round up: the last
 /// column/row reduces what exists). farthest() answers for a pixel rectangle from the level
-/// where it spans at most 4x4 texels, so a query costs at most 16 reads.
+/// where it spans at most kSpan x kSpan texels (at most 1024 reads). Measured on picker at
+/// 800x600 (orbit, llvmpipe): a 4x4 span left 453 parts drawn per frame, 16: 262, 64: 243;
+/// the tests stay under a millisecond of CPU per frame.
 class DepthPyramid {
 public:
+    static constexpr int kSpan = 32;
     /// `depth`: w*h window depths, rows bottom to top (glReadPixels order).
     void build(std::span<const float> depth, int w, int h, DepthConvention dc);
     /// The farthest depth over pixels [x0,x1) x [y0,y1) (clamped to the buffer; a conservative
