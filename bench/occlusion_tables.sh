@@ -6,7 +6,7 @@
 # Usage: bench/occlusion_tables.sh CAD2SG_BINARY OUTDIR [FRAMES] [TABLES] [WARMUP]
 #   TABLES: a subset of "t41 t52 t62 tchc tfree" (default t41 t52 t62). tchc: picker and bigcity,
 #   odt / oq:0 / vfc / oracle against chc++ and hiz; tfree: bigcity seen from straight above
-#   (nothing occluded: every roof shows), odt / chc++ / hiz against vfc. Samples are generated at --scale 1 into
+#   (little occluded: the oracle finds 43 % of the parts visible), odt / chc++ / hiz against vfc. Samples are generated at --scale 1 into
 #   OUTDIR and converted to .glb once (the STEP import would dominate every run).
 #   WARMUP: bench --warmup (default auto).
 set -euo pipefail
@@ -34,21 +34,21 @@ for t in $TABLES; do
       for s in picker f1 city; do
         gen $s
         p=orbit; [ $s = city ] && p=walk
-        run t52_$s $s.glb $p 1140x755 vfc vfc,oq vfc,odt vfc,chc++ vfc,hiz vfc,oracle
+        run t52_$s $s.glb $p 1140x755 vfc vfc,oq vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,oracle
       done ;;
     t62)  # Table 6.2 at 800x600: vfc / synchronous oq / odt
       for s in boombox f1 picker bigcity; do
         gen $s
         p=orbit; [ $s = bigcity ] && p=walk
-        run t62_$s $s.glb $p 800x600 vfc vfc,oq vfc,odt vfc,odt,oqany vfc,chc++ vfc,hiz vfc,oracle
+        run t62_$s $s.glb $p 800x600 vfc vfc,oq vfc,odt vfc,odt,oqany vfc,chc++ vfc,chc++:sync vfc,hiz vfc,oracle
       done ;;
     tchc)  # CHC++ and Hi-Z against odt, synchronous oq:0, vfc and the oracle (issue 12 targets)
       for s in picker bigcity; do
         gen $s
         p=orbit; [ $s = bigcity ] && p=walk
-        run tchc_$s $s.glb $p 800x600 vfc,odt vfc,chc++ vfc,hiz vfc,oq vfc vfc,oracle
+        run tchc_$s $s.glb $p 800x600 vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,oq vfc vfc,oracle
       done ;;
-    tfree)  # nothing occluded: bigcity from straight above (a keyframe path over its box)
+    tfree)  # little occluded: bigcity from straight above (a keyframe path over its box)
       gen bigcity
       "$B" info bigcity.glb --json bigcity.info.json > /dev/null
       python3 - bigcity.info.json > top.json <<'PY'
@@ -61,6 +61,6 @@ keys = [{"eye": [c[0] + dx, h, c[2] + dz], "target": [c[0] + dx, lo[1], c[2] + d
         for dx, dz in [(-0.1 * h, 0), (0.1 * h, 0.05 * h), (0, -0.1 * h)]]
 print(json.dumps(keys))
 PY
-      run tfree_bigcity bigcity.glb top.json 800x600 vfc vfc,odt vfc,chc++ vfc,hiz vfc,oracle ;;
+      run tfree_bigcity bigcity.glb top.json 800x600 vfc vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,oracle ;;
   esac
 done

@@ -14,7 +14,11 @@
 //    (Frame::issue_test_group) sized by the paper's cost model (chc_multiquery_sizes); a
 //    multiquery that answers visible is split into single queries;
 //  * results are consumed when ready (the test's non-blocking ready(): GL_QUERY_RESULT_AVAILABLE
-//    for oq/oqany), and waited for only when nothing else is left to do;
+//    for oq/oqany), and waited for only when nothing else is left to do. `chc++:sync` instead
+//    waits for each i-queue batch right after issuing it: on llvmpipe the "GPU" is the same
+//    CPU, so waiting costs little, while late results let far nodes be tested against a depth
+//    buffer still missing the near nodes that wait in the queue (measured: bigcity walk,
+//    docs/benchmarks-occlusion.md);
 //  * tight bounds = the node's own (inflated) box.
 // Conservative: a node is skipped only when its own query (against a prefix of this frame's
 // drawing) says occluded; every node found visible is drawn in the same frame, so the image
@@ -58,7 +62,8 @@ namespace {
 
 class ChcTraversal final : public Traversal {
 public:
-    std::string name() const override { return "chc++"; }
+    explicit ChcTraversal(bool sync) : sync_(sync) {}
+    std::string name() const override { return sync_ ? "chc++:sync" : "chc++"; }
     void prepare(const Scene& s) override {
         const size_t n = s.node_count();
         vis_stamp_.assign(n, 0);
@@ -104,7 +109,10 @@ public:
                 const Entry e = heap_.back();
                 heap_.pop_back();
                 visit(fr, e);
-                if (iq_.size() >= kIQueueBatch) issue_invisible(fr);
+                if (iq_.size() >= kIQueueBatch) {
+                    issue_invisible(fr);
+                    if (sync_) drain(fr);
+                }
                 continue;
             }
             if (!iq_.empty()) {
@@ -116,7 +124,10 @@ public:
     }
 
 private:
-    static constexpr size_t kIQueueBatch = 64;  ///< issue the i-queue when it holds this many
+    /// Issue the i-queue when it holds this many nodes. Measured on bigcity's walk (800x600,
+    /// llvmpipe, shared machine): 16 beat 64 (fewer far nodes tested against a depth buffer
+    /// that lacks the near nodes still waiting in the queue).
+    static constexpr size_t kIQueueBatch = 16;
     /// Visited nodes between two readiness polls. Measured on picker, 800x600, orbit, llvmpipe
     /// (shared machine): polling every node cost ~20 ms of CPU per frame, every 64 ~7 ms.
     static constexpr int kPollEvery = 64;
@@ -235,6 +246,14 @@ private:
         iq_.clear();
     }
 
+    /// Consumes every issued result (waiting), in issue order.
+    void drain(Frame& fr) {
+        while (qhead_ < queue_.size()) {
+            const Pending q = queue_[qhead_++];
+            handle(fr, q);
+        }
+    }
+
     void handle(Frame& fr, const Pending& q) {
         const Scene& s = fr.scene();
         const bool visible = fr.test_visible(q.ticket);
@@ -274,6 +293,7 @@ private:
         }
     }
 
+    bool sync_;  ///< chc++:sync: wait for each i-queue batch's results before going on
     std::vector<int64_t> vis_stamp_, next_query_;
     std::vector<int> inv_frames_;
     int64_t run_ = 1, cur_ = 1;
@@ -293,11 +313,12 @@ void add_chc_technique(std::vector<Technique>& t) {
     c.kind = Technique::Kind::Traversal;
     c.needs_gl = true;
     c.needs_test = true;
-    c.help = "CHC++ (Mattausch et al. 2008): last frame's visibility, asynchronous queries, multiqueries "
-             "of invisible nodes, randomized re-query (test oq:0 unless oqany/oq:N is given)";
+    c.help = "chc++[:sync] CHC++ (Mattausch et al. 2008): last frame's visibility, asynchronous queries, "
+             "multiqueries of invisible nodes, randomized re-query; :sync waits for each batch of invisible "
+             "nodes (faster on llvmpipe); test oq:0 unless oqany/oq:N is given";
     c.make_traversal = [](const std::string& arg, const TechniqueEnv&) -> std::unique_ptr<Traversal> {
-        if (!arg.empty()) throw UsageError("--cull: 'chc++' takes no ':' argument");
-        return std::make_unique<ChcTraversal>();
+        if (!arg.empty() && arg != "sync") throw UsageError("--cull: 'chc++' takes no ':' argument but ':sync'");
+        return std::make_unique<ChcTraversal>(arg == "sync");
     };
     t.push_back(std::move(c));
 }

@@ -11,7 +11,7 @@ set_tests_properties(moving_gen_f1anim PROPERTIES LABELS "e2e;render;moving" TIM
                      FIXTURES_SETUP moving_f1anim)
 add_test(NAME moving_f1anim_play
          COMMAND ${PYTHON3} ${_mv_py} play $<TARGET_FILE:cad2sg> ${_mv_out}/f1anim.step ${_mv_out}/play 24 256x192
-                 vfc vfc,backface vfc,oq vfc,odt vfc,oq,tc vfc,chc++ vfc,hiz)
+                 vfc vfc,backface vfc,oq vfc,odt vfc,oq,tc vfc,chc++ vfc,chc++:sync vfc,hiz)
 set_tests_properties(moving_f1anim_play PROPERTIES LABELS "e2e;render;moving" TIMEOUT 300
                      FIXTURES_REQUIRED moving_f1anim)
 add_test(NAME moving_f1anim_static
