@@ -129,7 +129,8 @@ private:
     /// that lacks the near nodes still waiting in the queue).
     static constexpr size_t kIQueueBatch = 16;
     /// Visited nodes between two readiness polls. Measured on picker, 800x600, orbit, llvmpipe
-    /// (shared machine): polling every node cost ~20 ms of CPU per frame, every 64 ~7 ms.
+    /// (shared machine), CPU outside draws and waits per frame: polling at every node 26 ms,
+    /// every 16 nodes 20 ms, every 64 7 ms, never (wait at the end) 3.5 ms.
     static constexpr int kPollEvery = 64;
     struct Entry {
         double dist = 0.0;
