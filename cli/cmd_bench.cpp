@@ -189,6 +189,13 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
         rj["query_wait_ms"] = summary_json(run.query_wait_ms);
         rj["batches"] = summary_json(run.batches);
         rj["oracle_ms"] = summary_json(run.oracle_ms);
+        // Passes run (issue 15 "Pay only for what the scene needs"): zeros for what was skipped.
+        rj["gl_queries"] = summary_json(run.gl_queries);
+        rj["passes"] = {{"transparent", run.transparent_passes}, {"update", run.update_passes}};
+        if (run.auto_occlusion_frames >= 0)
+            rj["auto"] = {{"occlusion_frames", run.auto_occlusion_frames},
+                          {"plain_frames", int64_t(run.frames.size()) - run.auto_occlusion_frames},
+                          {"probes", run.auto_probes}};
         nlohmann::json sv = nlohmann::json::object();
         for (size_t k = 0; k < run.avoidance.size() && k < run.saved.size(); ++k)
             sv[run.avoidance[k]] = summary_json(run.saved[k]);
@@ -225,6 +232,14 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
             o["batches"] = f.batches;
             if (f.max_tests >= 0) o["max_tests"] = f.max_tests;
             o["query_wait_ms"] = f.query_wait_ms;
+            o["gl_queries"] = f.gl_queries;
+            o["transparent_passes"] = f.transparent_passes;
+            o["update_passes"] = f.update_passes;
+            if (f.auto_side >= 0) {
+                o["auto_side"] = f.auto_side ? "occlusion" : "plain";
+                o["auto_probe"] = f.auto_probe;
+                if (f.auto_ratio >= 0) o["auto_ratio"] = f.auto_ratio;
+            }
             if (f.oracle_ms > 0) o["oracle_ms"] = f.oracle_ms;
             if (f.diff_pixels >= 0) o["diff_pixels"] = f.diff_pixels;
             if (f.tie_pixels >= 0) o["tie_pixels"] = f.tie_pixels;
@@ -285,6 +300,14 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
                    "ancestors only\n", r.runs.front().frames.empty() ? 0 : sum / r.runs.front().frames.size(),
                    st.nodes, double(sum) / double(std::max<size_t>(1, r.runs.front().frames.size())), mx);
     }
+    // Passes run: a pass the scene does not need shows as 0 (issue 15).
+    fmt::print("passes run (frames of {}): {:<30} {:>10} {:>11} {:>7} {:>16}\n", a.frames, "cull", "gl_queries",
+               "transparent", "update", "auto occl/probes");
+    for (const auto& run : r.runs)
+        fmt::print("{:<43} {:>10.1f} {:>11} {:>7} {:>16}\n", run.cull, run.gl_queries.mean, run.transparent_passes,
+                   run.update_passes,
+                   run.auto_occlusion_frames >= 0 ? fmt::format("{}/{}", run.auto_occlusion_frames, run.auto_probes)
+                                                  : "-");
     if (bo.compare_to_none)
         fmt::print("diff_px = max/mean pixels differing from --cull none (drawn in its own framebuffer), not counting "
                    "exact depth ties\n");

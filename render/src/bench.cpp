@@ -107,9 +107,12 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
     }
     const double anim_fps = opt.animation_fps > 0.0 ? opt.animation_fps : (anim && anim->fps > 0.0 ? anim->fps : 30.0);
     uint64_t nodes_updated = 0;
+    uint32_t update_passes = 0;  // 1 when the update pass ran for the current path frame
     auto pose = [&](int fi) {
         nodes_updated = 0;
-        if (!updater) return;
+        update_passes = 0;
+        if (!updater) return;  // a static scene runs no update pass
+        update_passes = 1;
         anim->apply(double(fi) / anim_fps, *updater);
         nodes_updated = updater->update().total();
         const auto& roots = updater->last_roots();
@@ -126,6 +129,7 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
         const auto t0 = Clock::now();
         FrameStats st = c.runner->run(fc);
         st.nodes_updated = nodes_updated;
+        st.update_passes = update_passes;
         if (renderer) gl_finish();
         st.wall_ms = std::max(1e-6, ms(Clock::now() - t0) - st.oracle_ms);
         return st;
@@ -229,7 +233,7 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
 
     for (Config& c : cfgs) {
         BenchRun& run = c.run;
-        std::vector<double> wall, cull, fps, parts, tris, q, qo, wait, batches, orc;
+        std::vector<double> wall, cull, fps, parts, tris, q, qo, wait, batches, orc, glq;
         std::vector<std::vector<double>> saved(run.avoidance.size());
         int64_t diff_sum = 0, wasted_sum = 0, missed_sum = 0;
         bool have_oracle = false;
@@ -244,6 +248,13 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
             wait.push_back(st.query_wait_ms);
             batches.push_back(double(st.batches));
             orc.push_back(st.oracle_ms);
+            glq.push_back(double(st.gl_queries));
+            run.transparent_passes += st.transparent_passes;
+            run.update_passes += st.update_passes;
+            if (st.auto_side >= 0) {
+                run.auto_occlusion_frames = std::max<int64_t>(run.auto_occlusion_frames, 0) + st.auto_side;
+                run.auto_probes = std::max<int64_t>(run.auto_probes, 0) + (st.auto_probe ? 1 : 0);
+            }
             for (size_t k = 0; k < saved.size() && k < st.saved.size(); ++k) saved[k].push_back(double(st.saved[k]));
             if (st.diff_pixels >= 0) {
                 diff_sum += st.diff_pixels;
@@ -273,6 +284,7 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
         run.query_wait_ms = summarize(wait);
         run.batches = summarize(batches);
         run.oracle_ms = summarize(orc);
+        run.gl_queries = summarize(glq);
         for (const auto& v : saved) run.saved.push_back(summarize(v));
         spdlog::debug("bench {}: {:.2f} ms median", run.cull, run.wall_ms.median);
         res.runs.push_back(std::move(run));

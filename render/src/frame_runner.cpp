@@ -581,6 +581,10 @@ FrameStats FrameRunner::run(const FrameContext& f) {
         st.triangles += dc.triangles;
         st.draw_calls += dc.draw_calls;
         st.draw_ms += ms_since(t1);
+        // end_frame issues nothing when no transparent primitive was deferred (an empty
+        // list sets no state): the pass ran iff it drew.
+        st.transparent_passes = dc.draw_calls > 0 ? 1 : 0;
+        st.gl_queries = renderer_->queries_issued();
     }
     for (auto& a : avoid_) a->end_frame(fr);
     const double total = ms_since(t0);

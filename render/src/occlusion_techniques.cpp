@@ -7,6 +7,7 @@ void add_occlusion_techniques(std::vector<Technique>& t) {
     add_odt_technique(t);
     add_zread_technique(t);
     add_cpu_avoidance_techniques(t);
+    add_auto_technique(t);
 }
 
 }  // namespace cad2sg::render

@@ -2,6 +2,7 @@
 // Private to the render module: the techniques of issue 12 defined outside frame_runner.cpp
 // (oracle.cpp, odt.cpp, zread.cpp, ...) add themselves to the registry through these.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "cad2sg/render/frame_runner.h"
@@ -16,6 +17,11 @@ void add_odt_technique(std::vector<Technique>& t);
 void add_zread_technique(std::vector<Technique>& t);
 /// om, sdb, tc (cpu_avoidance.cpp).
 void add_cpu_avoidance_techniques(std::vector<Technique>& t);
+/// auto: occlusion work only where it pays (auto_cull.cpp).
+void add_auto_technique(std::vector<Technique>& t);
+
+/// The occlusion-driven traversal of thesis chapter 6 (odt.cpp), for traversals that wrap it.
+[[nodiscard]] std::unique_ptr<Traversal> make_occlusion_driven_traversal();
 
 /// The parts that pass the immediate stages, in pre-order (iterative).
 void collect_candidates(Frame& fr, std::vector<uint32_t>& out);

@@ -173,6 +173,8 @@ private:
 
 }  // namespace
 
+std::unique_ptr<Traversal> make_occlusion_driven_traversal() { return std::make_unique<OdtTraversal>(); }
+
 void add_odt_technique(std::vector<Technique>& t) {
     Technique o;
     o.name = "odt";

@@ -65,6 +65,12 @@ struct BenchRun {
     double mean_diff_pixels = -1.0;
     double mean_wasted = -1.0, mean_missed = -1.0;  ///< with compare_to_none (oracle)
     int64_t max_missed = -1;
+    // Passes run (FrameStats; issue 15 "Pay only for what the scene needs").
+    Summary gl_queries;              ///< GL query objects begun per frame
+    int64_t transparent_passes = 0;  ///< frames whose transparent pass drew
+    int64_t update_passes = 0;       ///< frames preceded by an animation update pass
+    int64_t auto_occlusion_frames = -1;  ///< `auto`: frames run on the occlusion side; -1 = not auto
+    int64_t auto_probes = -1;            ///< `auto`: frames run as probes of the other side
 };
 
 struct BenchResult {

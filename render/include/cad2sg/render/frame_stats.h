@@ -37,6 +37,23 @@ struct FrameStats {
     double oracle_ms = 0.0;         ///< the oracle's id pass (timed apart, not in wall_ms)
     int64_t parts_wasted = -1;      ///< drawn parts the oracle calls invisible; -1 = not compared
     int64_t parts_missed = -1;      ///< parts the oracle calls visible that were not drawn
+
+    // Passes run (issue 15 "Pay only for what the scene needs"): a pass the scene does not
+    // need is not run and shows here as a zero.
+    /// GL query objects begun this frame (SceneRenderer::queries_issued at the frame's end):
+    /// 0 when no occlusion stage ran, e.g. plain vfc or `auto` on its vfc side.
+    uint64_t gl_queries = 0;
+    /// 1 when the deferred transparent pass drew (a transparent part was kept), else 0.
+    uint32_t transparent_passes = 0;
+    /// 1 when the animation update ran before this frame (a moving scene), else 0.
+    uint32_t update_passes = 0;
+    /// `--cull auto` (auto_cull.cpp): the side this frame ran, -1 = not auto, 0 = the plain
+    /// traversal (vfc), 1 = the occlusion traversal (odt or f2b).
+    int32_t auto_side = -1;
+    bool auto_probe = false;  ///< the side ran as a probe (the other side is the current choice)
+    /// auto's estimate of (occlusion side's cost) / (plain side's cost) after this frame;
+    /// -1 = not auto or not yet measured.
+    double auto_ratio = -1.0;
 };
 
 struct Summary {

@@ -1,0 +1,137 @@
+// `--cull auto`: occlusion work only where it pays (issue 15, "Pay only for what the scene
+// needs"). A Traversal with two sides that decides, frame by frame, from what it measured in the
+// frames before, whether occlusion tests pay:
+//  * the plain side: the pre-order traversal with the immediate stages only (with `vfc` in the
+//    spec: view-frustum culling); it starts no test and so begins no GL query object;
+//  * the occlusion side: the occlusion-driven traversal (thesis chapter 6, Listings 6.1-6.3;
+//    `auto`) or the front-to-back traversal with a test per node (thesis 4.5; `auto:f2b`), with
+//    the spec's occlusion test (oq:0 unless one is given) and its avoidance stages.
+//
+// The rule (AutoCullPolicy, auto_cull.h), in the spirit of the thesis's adaptive max_tests
+// (6.4): the current side's cost follows its frames, the other side is probed every few frames
+// (4 to 32), R = cost(occlusion) / cost(plain) from the probes picks the side with a 3 %
+// hysteresis, and an occlusion frame that found nothing occluded sends auto to the plain side
+// at once. The cost of a frame = the CPU time of the side's traversal, its draws and queries,
+// and a glFinish after them (so the GPU's work counts: llvmpipe rasterizes asynchronously); the
+// clear and the transparent pass are outside it, both sides pay them alike. In a viewer this
+// glFinish costs the CPU/GPU overlap of one frame; bench waits for the GPU after every frame anyway.
+// Probing costs at most 1/kMaxInterval of the difference between the sides in a steady stretch
+// (about 3 % where one side is twice as fast); see docs/pay-only.md for the measurements.
+//
+// Conservative as its sides: both draw every part a conservative test cannot prove hidden, and
+// the renderer's draw order depends only on the node and the camera, so the image is the one of
+// --cull none (tests: AutoCull.* in render/tests/auto_cull_test.cpp, e2e pay_only_f1anim_play).
+#include "cad2sg/render/auto_cull.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "cad2sg/graph/errors.h"
+#include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/renderer.h"
+#include "occlusion_techniques.h"
+
+namespace cad2sg::render {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class AutoCullTraversal final : public Traversal {
+public:
+    AutoCullTraversal(std::unique_ptr<Traversal> occlusion, std::string name)
+        : plain_(make_preorder_traversal()), occlusion_(std::move(occlusion)), name_(std::move(name)) {}
+
+    std::string name() const override { return name_; }
+    void prepare(const Scene& s) override {
+        plain_->prepare(s);
+        occlusion_->prepare(s);
+        policy_ = AutoCullPolicy{};
+    }
+
+    void run(Frame& fr) override {
+        // Without a test the occlusion side would test nothing: the policy keeps to Plain.
+        const AutoCullPolicy::Choice c = policy_.next(fr.has_test());
+        FrameStats& st = fr.stats();
+        const uint64_t occluded0 = st.queries_occluded, saved0 = saved(st);
+
+        const auto t0 = Clock::now();
+        (c.side == AutoCullPolicy::Plain ? plain_ : occlusion_)->run(fr);
+        fr.flush();
+        if (fr.renderer()) gl_finish();
+        const double cost = std::max(1e-6, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+
+        const bool found_nothing = st.queries_occluded == occluded0 && saved(st) == saved0;
+        policy_.learn(c, cost, c.side == AutoCullPolicy::Occlusion && found_nothing);
+        st.auto_side = c.side;
+        st.auto_probe = c.probe;
+        st.auto_ratio = policy_.ratio();
+    }
+
+private:
+    static uint64_t saved(const FrameStats& st) {
+        uint64_t n = 0;
+        for (uint64_t v : st.saved) n += v;
+        return n;
+    }
+    std::unique_ptr<Traversal> plain_, occlusion_;
+    std::string name_;
+    AutoCullPolicy policy_;
+};
+
+}  // namespace
+
+AutoCullPolicy::Choice AutoCullPolicy::next(bool can_occlude) const {
+    if (!can_occlude) return {Plain, false};
+    if (frames_ == 1 || since_probe_ >= interval_) return {current_ == Plain ? Occlusion : Plain, true};
+    return {current_, false};
+}
+
+void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
+    ++frames_;
+    if (!c.probe) {
+        est_[c.side] = est_[c.side] < 0.0 ? cost_ms : 0.5 * (est_[c.side] + cost_ms);
+        ++since_probe_;
+    } else {
+        since_probe_ = 0;
+        const double cur = est_[current_];
+        if (cur > 0.0) {
+            const double r = c.side == Occlusion ? cost_ms / cur : cur / cost_ms;
+            ratio_ = ratio_ < 0.0 ? r : 0.5 * (ratio_ + r);
+        }
+        est_[c.side] = cost_ms;  // the latest view's cost of that side
+    }
+    const bool nothing = c.side == Occlusion && found_nothing;
+    if (nothing) ratio_ = std::max(ratio_, 1.0 + kHysteresis);
+    Side next = nothing ? Plain : current_;
+    if (!nothing && ratio_ >= 0.0) {
+        if (current_ == Plain && ratio_ < 1.0 - kHysteresis) next = Occlusion;
+        if (current_ == Occlusion && ratio_ > 1.0 + kHysteresis) next = Plain;
+    }
+    if (next != current_) {
+        current_ = next;
+        interval_ = kMinInterval;
+        since_probe_ = 0;
+    } else if (c.probe) {
+        interval_ = std::min(kMaxInterval, 2 * interval_);
+    }
+}
+
+void add_auto_technique(std::vector<Technique>& t) {
+    Technique a;
+    a.name = "auto";
+    a.kind = Technique::Kind::Traversal;
+    a.needs_gl = true;
+    a.needs_test = true;
+    a.help = "auto[:f2b] occlusion tests only where they pay: per frame the plain traversal or odt "
+             "(f2b), chosen from the measured cost of both, probed now and then (docs/pay-only.md)";
+    a.make_traversal = [](const std::string& arg, const TechniqueEnv&) -> std::unique_ptr<Traversal> {
+        if (arg.empty()) return std::make_unique<AutoCullTraversal>(make_occlusion_driven_traversal(), "auto");
+        if (arg == "f2b") return std::make_unique<AutoCullTraversal>(make_front_to_back_traversal(), "auto:f2b");
+        throw UsageError(fmt::format("--cull: 'auto:{}' is not known (auto or auto:f2b)", arg));
+    };
+    t.push_back(std::move(a));
+}
+
+}  // namespace cad2sg::render

@@ -1,0 +1,256 @@
+// `--cull auto` and the passes a scene does not need (issue 15 "Pay only for what the scene
+// needs"): AutoCullPolicy's rule on fed costs; auto pixel-identical to --cull none on random
+// views, exercising both sides; the zeros (and non-zeros) of FrameStats' pass counters.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "cad2sg/graph/errors.h"
+
+#include "cad2sg/render/auto_cull.h"
+#include "cad2sg/render/camera_path.h"
+#include "cad2sg/render/context.h"
+#include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/image.h"
+#include "cad2sg/render/renderer.h"
+#include "cad2sg/render/synthetic_scenes.h"
+
+using namespace cad2sg;
+using namespace cad2sg::render;
+
+namespace {
+
+using Side = AutoCullPolicy::Side;
+
+/// Runs `frames` frames of the policy where the plain side costs `plain` ms and the occlusion
+/// side `occl` ms; returns how many ran on the occlusion side.
+int play(AutoCullPolicy& p, int frames, double plain, double occl, int* probes = nullptr) {
+    int on_occl = 0;
+    for (int i = 0; i < frames; ++i) {
+        const AutoCullPolicy::Choice c = p.next(true);
+        on_occl += c.side == Side::Occlusion;
+        if (probes) *probes += c.probe;
+        p.learn(c, c.side == Side::Occlusion ? occl : plain, false);
+    }
+    return on_occl;
+}
+
+TEST(AutoCullPolicy, StartsPlainAndProbesTheOcclusionSideOnTheSecondFrame) {
+    AutoCullPolicy p;
+    const auto c0 = p.next(true);
+    EXPECT_EQ(c0.side, Side::Plain);
+    EXPECT_FALSE(c0.probe);
+    p.learn(c0, 10.0, false);
+    const auto c1 = p.next(true);
+    EXPECT_EQ(c1.side, Side::Occlusion);
+    EXPECT_TRUE(c1.probe);
+    p.learn(c1, 5.0, false);
+    EXPECT_DOUBLE_EQ(p.ratio(), 0.5);
+    EXPECT_EQ(p.current(), Side::Occlusion);  // R = 0.5 < 0.97: switched
+    EXPECT_EQ(p.interval(), AutoCullPolicy::kMinInterval);
+}
+
+TEST(AutoCullPolicy, PicksTheCheaperSideAndProbesTheOtherRarely) {
+    AutoCullPolicy occl_pays;
+    const int n = 320;
+    int probes = 0;
+    const int on_occl = play(occl_pays, n, 10.0, 5.0, &probes);
+    EXPECT_EQ(occl_pays.current(), Side::Occlusion);
+    EXPECT_EQ(occl_pays.interval(), AutoCullPolicy::kMaxInterval);
+    // Probes of the plain side: a few while the interval grows 4, 8, 16, 32, then 1 in 33.
+    EXPECT_LE(probes, 4 + n / AutoCullPolicy::kMaxInterval);
+    EXPECT_GE(on_occl, n - probes - 1);
+
+    AutoCullPolicy plain_pays;
+    probes = 0;
+    const int occl_frames = play(plain_pays, n, 5.0, 10.0, &probes);
+    EXPECT_EQ(plain_pays.current(), Side::Plain);
+    EXPECT_EQ(occl_frames, probes);  // the occlusion side runs only as a probe
+    EXPECT_LE(probes, 4 + n / AutoCullPolicy::kMaxInterval);
+}
+
+TEST(AutoCullPolicy, HysteresisKeepsTheChoiceWhenTheSidesCostTheSame) {
+    AutoCullPolicy p;
+    // 2 % apart, inside the 3 % band: stays plain although occlusion is a hair cheaper.
+    play(p, 200, 10.0, 9.8);
+    EXPECT_EQ(p.current(), Side::Plain);
+    EXPECT_NEAR(p.ratio(), 0.98, 1e-9);
+}
+
+TEST(AutoCullPolicy, FollowsAChangeOfTheSceneWithinAFewProbes) {
+    AutoCullPolicy p;
+    play(p, 300, 10.0, 4.0);  // occluded stretch
+    ASSERT_EQ(p.current(), Side::Occlusion);
+    // Now nothing is occluded: occlusion costs 12 ms, plain 8 ms. The current side's own
+    // frames show the change at the next probe (at most kMaxInterval frames later).
+    int k = 0;
+    for (; k < 3 * AutoCullPolicy::kMaxInterval && p.current() == Side::Occlusion; ++k) play(p, 1, 8.0, 12.0);
+    EXPECT_EQ(p.current(), Side::Plain);
+    EXPECT_LE(k, 2 * AutoCullPolicy::kMaxInterval + 2);
+    EXPECT_EQ(p.interval(), AutoCullPolicy::kMinInterval);
+}
+
+TEST(AutoCullPolicy, AnOcclusionFrameThatFoundNothingSendsItToThePlainSideAtOnce) {
+    AutoCullPolicy p;
+    play(p, 40, 10.0, 5.0);
+    ASSERT_EQ(p.current(), Side::Occlusion);
+    const auto c = p.next(true);
+    ASSERT_EQ(c.side, Side::Occlusion);
+    p.learn(c, 4.0, /*found_nothing=*/true);  // cheap, but it culled nothing
+    EXPECT_EQ(p.current(), Side::Plain);
+    EXPECT_GE(p.ratio(), 1.0 + AutoCullPolicy::kHysteresis);
+}
+
+TEST(AutoCullPolicy, WithoutATestItAlwaysRunsThePlainSide) {
+    AutoCullPolicy p;
+    for (int i = 0; i < 10; ++i) {
+        const auto c = p.next(false);
+        EXPECT_EQ(c.side, Side::Plain);
+        EXPECT_FALSE(c.probe);
+        p.learn(c, 1.0, false);
+    }
+}
+
+TEST(CullSpecAuto, AcceptsAutoAndAutoF2bAndRejectsOtherArguments) {
+    EXPECT_NO_THROW(validate_cull_spec("vfc,auto"));
+    EXPECT_NO_THROW(validate_cull_spec("vfc,auto:f2b,oqany"));
+    EXPECT_THROW(validate_cull_spec("vfc,auto:chc"), UsageError);
+    EXPECT_THROW(validate_cull_spec("vfc,auto,odt"), UsageError);  // two traversals
+    EXPECT_THROW(validate_cull_spec("vfc,auto", /*render=*/false), UsageError);
+}
+
+class PayOnlyGl : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        if (!context_) context_ = create_headless_context().release();
+    }
+    static GlContext* context_;
+};
+GlContext* PayOnlyGl::context_ = nullptr;
+
+/// Random views from anywhere around and inside the scene box, looking at a random point in it.
+std::vector<Camera> random_views(const Scene& s, int n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const Aabb b = s.world_bounds[0];
+    auto in_box = [&](double grow) {
+        const glm::dvec3 g = b.size() * grow;
+        return b.min - g + (b.size() + 2.0 * g) * glm::dvec3(u(rng), u(rng), u(rng));
+    };
+    std::vector<Camera> cams;
+    for (int k = 0; k < n; ++k) {
+        Camera c;
+        c.eye = in_box(0.4);
+        c.target = in_box(0.0);
+        if (glm::length(c.target - c.eye) < 1e-6 * glm::length(b.size())) c.target = c.eye + glm::dvec3(1, 0.1, 0.2);
+        c.fov_y_deg = 30.0 + 60.0 * u(rng);
+        cams.push_back(with_clip_planes(c, b));
+    }
+    return cams;
+}
+
+/// Every view rendered by --cull none and by `spec`; returns the differing pixels (ties to the
+/// draw order not counted) and fills `sides` with the frames auto ran on each side.
+int64_t diff_against_none(const Scene& s, const std::string& spec, const std::vector<Camera>& cams, int sides[2]) {
+    const int w = 96, h = 72;
+    SceneRenderer r(s);
+    Framebuffer ref_fb(w, h), fb(w, h);
+    FrameRunner none(s, &r, "none"), run(s, &r, spec);
+    int64_t diff = 0;
+    int frame = 0;
+    for (const Camera& cam : cams) {
+        FrameContext f = FrameContext::make(s, cam, w, h);
+        f.frame = frame++;
+        ref_fb.bind();
+        r.set_ties_to_last(true);
+        (void)none.run(f);
+        const Image ref_last = ref_fb.read();
+        r.set_ties_to_last(false);
+        (void)none.run(f);
+        const Image ref = ref_fb.read();
+        fb.bind();
+        const FrameStats st = run.run(f);
+        EXPECT_GE(st.auto_side, 0);
+        if (st.auto_side >= 0) ++sides[st.auto_side];
+        // The plain side begins no GL query object.
+        if (st.auto_side == 0) EXPECT_EQ(st.gl_queries, 0u) << "frame " << f.frame;
+        diff += count_differing_pixels_except_ties(fb.read(), ref, ref_last, nullptr);
+    }
+    return diff;
+}
+
+TEST_F(PayOnlyGl, AutoIsPixelIdenticalToNoCullingOnBothSides) {
+    Scene parts = make_parts_scene(200);
+    Material glass;
+    glass.base_color = {0.4f, 0.8f, 0.5f};
+    glass.opacity = 0.5f;
+    parts.materials.push_back(glass);
+    for (uint32_t i = 0, k = 0; i < parts.node_count(); ++i)
+        if (parts.kind[i] == NodeKind::Geometry && parts.mesh[i] >= 0 && ++k % 9 == 0)
+            parts.material_override[i] = int32_t(parts.materials.size() - 1);
+    const Scene city = make_city_scene(5);
+    for (const char* spec : {"vfc,auto", "vfc,auto:f2b,oqany"}) {
+        for (int which = 0; which < 2; ++which) {
+            const Scene& s = which ? city : parts;
+            int sides[2] = {0, 0};
+            const int64_t d = diff_against_none(s, spec, random_views(s, 24, 3 + uint32_t(which)), sides);
+            EXPECT_EQ(d, 0) << spec << (which ? " city" : " parts");
+            // Both sides ran (the occlusion side at least as the second frame's probe).
+            EXPECT_GT(sides[0], 0) << spec;
+            EXPECT_GT(sides[1], 0) << spec;
+        }
+    }
+}
+
+TEST_F(PayOnlyGl, NoQueryObjectsWithoutAnOcclusionStage) {
+    const Scene city = make_city_scene(5);
+    SceneRenderer r(city);
+    Framebuffer fb(96, 72);
+    fb.bind();
+    FrameRunner vfc(city, &r, "vfc"), odt(city, &r, "vfc,odt");
+    const CameraPath walk = CameraPath::walk(city.world_bounds[0], {0, 1, 0});
+    uint64_t odt_queries = 0;
+    for (int i = 0; i < 4; ++i) {
+        FrameContext f = FrameContext::make(city, with_clip_planes(walk.frame(i, 4), city.world_bounds[0]), 96, 72);
+        f.frame = i;
+        const FrameStats a = vfc.run(f);
+        EXPECT_EQ(a.gl_queries, 0u);
+        EXPECT_EQ(a.queries, 0u);
+        const FrameStats b = odt.run(f);
+        EXPECT_EQ(b.gl_queries, b.queries);  // one hardware query object per odt test
+        odt_queries += b.gl_queries;
+    }
+    EXPECT_GT(odt_queries, 0u);
+}
+
+TEST_F(PayOnlyGl, TransparentPassRunsOnlyWhenATransparentPartIsDrawn) {
+    Scene s = make_parts_scene(60);
+    const Camera cam = with_clip_planes(CameraPath::orbit(s.world_bounds[0], {0, 1, 0}).sample(0.2), s.world_bounds[0]);
+    FrameContext f = FrameContext::make(s, cam, 96, 72);
+    {
+        SceneRenderer r(s);
+        Framebuffer fb(96, 72);
+        fb.bind();
+        FrameRunner none(s, &r, "none");
+        const FrameStats st = none.run(f);
+        EXPECT_GT(st.parts_drawn, 0u);
+        EXPECT_EQ(st.transparent_passes, 0u);
+    }
+    Material glass;
+    glass.base_color = {0.4f, 0.8f, 0.5f};
+    glass.opacity = 0.5f;
+    s.materials.push_back(glass);
+    for (uint32_t i = 0; i < s.node_count(); ++i)
+        if (s.kind[i] == NodeKind::Geometry && s.mesh[i] >= 0) {
+            s.material_override[i] = int32_t(s.materials.size() - 1);
+            break;
+        }
+    SceneRenderer r(s);
+    Framebuffer fb(96, 72);
+    fb.bind();
+    FrameRunner none(s, &r, "none");
+    f = FrameContext::make(s, cam, 96, 72);
+    EXPECT_EQ(none.run(f).transparent_passes, 1u);
+}
+
+}  // namespace
