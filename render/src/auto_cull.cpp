@@ -9,14 +9,14 @@
 //
 // The rule (AutoCullPolicy, auto_cull.h), in the spirit of the thesis's adaptive max_tests
 // (6.4): the current side's cost follows its frames, the other side is probed every few frames
-// (4 to 32), R = cost(occlusion) / cost(plain) from the probes picks the side with a 3 %
-// hysteresis, and an occlusion frame that found nothing occluded sends auto to the plain side
+// (4 to 32), r = cost(occlusion) / cost(plain) of two probes in a row beyond a 5 % band changes
+// the side, and an occlusion frame that found nothing occluded sends auto to the plain side
 // at once. The cost of a frame = the CPU time of the side's traversal, its draws and queries,
 // and a glFinish after them (so the GPU's work counts: llvmpipe rasterizes asynchronously); the
 // clear and the transparent pass are outside it, both sides pay them alike. In a viewer this
 // glFinish costs the CPU/GPU overlap of one frame; bench waits for the GPU after every frame anyway.
 // Probing costs at most 1/kMaxInterval of the difference between the sides in a steady stretch
-// (about 3 % where one side is twice as fast); see docs/pay-only.md for the measurements.
+// (about 3 % where one side is twice as fast, plus a confirming probe per change); see docs/pay-only.md for the measurements.
 //
 // Conservative as its sides: both draw every part a conservative test cannot prove hidden, and
 // the renderer's draw order depends only on the node and the camera, so the image is the one of
@@ -84,36 +84,54 @@ private:
 
 AutoCullPolicy::Choice AutoCullPolicy::next(bool can_occlude) const {
     if (!can_occlude) return {Plain, false};
-    if (frames_ == 1 || since_probe_ >= interval_) return {current_ == Plain ? Occlusion : Plain, true};
+    if (frames_ == 1 || confirm_ || since_probe_ >= interval_) return {current_ == Plain ? Occlusion : Plain, true};
     return {current_, false};
+}
+
+double AutoCullPolicy::current_cost() const {
+    // Median of the current side's last (up to) 3 frames: one frame slowed by a shared
+    // machine does not make the other side look cheaper.
+    double v[3];
+    const int n = std::min(recent_n_, 3);
+    std::copy_n(recent_, n, v);
+    std::sort(v, v + n);
+    return n == 0 ? -1.0 : (n == 2 ? 0.5 * (v[0] + v[1]) : v[n / 2]);
 }
 
 void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     ++frames_;
+    const bool nothing = c.side == Occlusion && found_nothing;
+    bool beyond = false;  // this probe's R is outside the band, against the current side
     if (!c.probe) {
-        est_[c.side] = est_[c.side] < 0.0 ? cost_ms : 0.5 * (est_[c.side] + cost_ms);
+        recent_[recent_n_++ % 3] = cost_ms;
         ++since_probe_;
     } else {
         since_probe_ = 0;
-        const double cur = est_[current_];
+        const double cur = current_cost();
         if (cur > 0.0) {
             const double r = c.side == Occlusion ? cost_ms / cur : cur / cost_ms;
             ratio_ = ratio_ < 0.0 ? r : 0.5 * (ratio_ + r);
+            beyond = current_ == Plain ? r < 1.0 - kHysteresis : r > 1.0 + kHysteresis;
         }
-        est_[c.side] = cost_ms;  // the latest view's cost of that side
     }
-    const bool nothing = c.side == Occlusion && found_nothing;
     if (nothing) ratio_ = std::max(ratio_, 1.0 + kHysteresis);
-    Side next = nothing ? Plain : current_;
-    if (!nothing && ratio_ >= 0.0) {
-        if (current_ == Plain && ratio_ < 1.0 - kHysteresis) next = Occlusion;
-        if (current_ == Occlusion && ratio_ > 1.0 + kHysteresis) next = Plain;
+    // A change needs two probes in a row beyond the band (the second confirms the first);
+    // an occlusion frame that found nothing changes at once.
+    bool change = false;
+    if (nothing) {
+        change = current_ == Occlusion;
+        confirm_ = false;
+    } else if (c.probe) {
+        change = beyond && confirm_;
+        confirm_ = beyond && !confirm_;
     }
-    if (next != current_) {
-        current_ = next;
+    if (change) {
+        current_ = current_ == Plain ? Occlusion : Plain;
         interval_ = kMinInterval;
         since_probe_ = 0;
-    } else if (c.probe) {
+        recent_n_ = 0;
+        if (c.side == current_) recent_[recent_n_++] = cost_ms;  // the probe was the new side
+    } else if (c.probe && !confirm_) {
         interval_ = std::min(kMaxInterval, 2 * interval_);
     }
 }

@@ -46,8 +46,33 @@ TEST(AutoCullPolicy, StartsPlainAndProbesTheOcclusionSideOnTheSecondFrame) {
     EXPECT_TRUE(c1.probe);
     p.learn(c1, 5.0, false);
     EXPECT_DOUBLE_EQ(p.ratio(), 0.5);
-    EXPECT_EQ(p.current(), Side::Occlusion);  // R = 0.5 < 0.97: switched
+    EXPECT_EQ(p.current(), Side::Plain);  // r = 0.5 < 0.95, to be confirmed by the next frame
+    const auto c2 = p.next(true);
+    EXPECT_EQ(c2.side, Side::Occlusion);
+    EXPECT_TRUE(c2.probe);
+    p.learn(c2, 5.0, false);
+    EXPECT_EQ(p.current(), Side::Occlusion);  // two probes beyond the band: changed
     EXPECT_EQ(p.interval(), AutoCullPolicy::kMinInterval);
+}
+
+TEST(AutoCullPolicy, OneNoisyProbeDoesNotChangeTheSide) {
+    AutoCullPolicy p;
+    play(p, 40, 10.0, 12.0);
+    ASSERT_EQ(p.current(), Side::Plain);
+    // A probe that looks cheap once (a slow plain frame before it, or noise), then normal again.
+    for (int i = 0; i < 80; ++i) {
+        const auto c = p.next(true);
+        const bool first_probe = c.probe && i < 40;
+        p.learn(c, c.side == Side::Occlusion ? (first_probe ? 5.0 : 12.0) : 10.0, false);
+        if (c.probe && i < 40) {
+            // the confirming probe on the next frame measures the usual 12 ms
+            const auto c2 = p.next(true);
+            EXPECT_TRUE(c2.probe);
+            p.learn(c2, 12.0, false);
+            break;
+        }
+    }
+    EXPECT_EQ(p.current(), Side::Plain);
 }
 
 TEST(AutoCullPolicy, PicksTheCheaperSideAndProbesTheOtherRarely) {
@@ -58,7 +83,7 @@ TEST(AutoCullPolicy, PicksTheCheaperSideAndProbesTheOtherRarely) {
     EXPECT_EQ(occl_pays.current(), Side::Occlusion);
     EXPECT_EQ(occl_pays.interval(), AutoCullPolicy::kMaxInterval);
     // Probes of the plain side: a few while the interval grows 4, 8, 16, 32, then 1 in 33.
-    EXPECT_LE(probes, 4 + n / AutoCullPolicy::kMaxInterval);
+    EXPECT_LE(probes, 6 + n / AutoCullPolicy::kMaxInterval);
     EXPECT_GE(on_occl, n - probes - 1);
 
     AutoCullPolicy plain_pays;
@@ -66,12 +91,12 @@ TEST(AutoCullPolicy, PicksTheCheaperSideAndProbesTheOtherRarely) {
     const int occl_frames = play(plain_pays, n, 5.0, 10.0, &probes);
     EXPECT_EQ(plain_pays.current(), Side::Plain);
     EXPECT_EQ(occl_frames, probes);  // the occlusion side runs only as a probe
-    EXPECT_LE(probes, 4 + n / AutoCullPolicy::kMaxInterval);
+    EXPECT_LE(probes, 6 + n / AutoCullPolicy::kMaxInterval);
 }
 
 TEST(AutoCullPolicy, HysteresisKeepsTheChoiceWhenTheSidesCostTheSame) {
     AutoCullPolicy p;
-    // 2 % apart, inside the 3 % band: stays plain although occlusion is a hair cheaper.
+    // 2 % apart, inside the 5 % band: stays plain although occlusion is a hair cheaper.
     play(p, 200, 10.0, 9.8);
     EXPECT_EQ(p.current(), Side::Plain);
     EXPECT_NEAR(p.ratio(), 0.98, 1e-9);
