@@ -233,6 +233,7 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
             if (f.max_tests >= 0) o["max_tests"] = f.max_tests;
             o["query_wait_ms"] = f.query_wait_ms;
             o["gl_queries"] = f.gl_queries;
+            if (f.finish_ms > 0) o["finish_ms"] = f.finish_ms;
             o["transparent_passes"] = f.transparent_passes;
             o["update_passes"] = f.update_passes;
             if (f.auto_side >= 0) {

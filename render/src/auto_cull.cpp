@@ -59,7 +59,11 @@ public:
         const auto t0 = Clock::now();
         (c.side == AutoCullPolicy::Plain ? plain_ : occlusion_)->run(fr);
         fr.flush();
-        if (fr.renderer()) gl_finish();
+        if (fr.renderer()) {
+            const auto t1 = Clock::now();
+            gl_finish();
+            st.finish_ms += std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
+        }
         const double cost = std::max(1e-6, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
 
         const bool found_nothing = st.queries_occluded == occluded0 && saved(st) == saved0;

@@ -588,7 +588,7 @@ FrameStats FrameRunner::run(const FrameContext& f) {
     }
     for (auto& a : avoid_) a->end_frame(fr);
     const double total = ms_since(t0);
-    st.cull_ms = std::max(0.0, total - st.draw_ms - st.query_wait_ms - st.oracle_ms);
+    st.cull_ms = std::max(0.0, total - st.draw_ms - st.query_wait_ms - st.oracle_ms - st.finish_ms);
     st.nodes_visited = fr.counters_.nodes_visited;
     st.culled = fr.counters_.culled;
     fr.stats_ = nullptr;

@@ -35,6 +35,9 @@ struct FrameStats {
     int64_t max_tests = -1;         ///< odt's max_tests used this frame; -1 = not applicable
     double query_wait_ms = 0.0;     ///< CPU time blocked on test results
     double oracle_ms = 0.0;         ///< the oracle's id pass (timed apart, not in wall_ms)
+    /// CPU time blocked in a glFinish inside the frame (auto's cost measurement; in wall_ms,
+    /// not in cull_ms).
+    double finish_ms = 0.0;
     int64_t parts_wasted = -1;      ///< drawn parts the oracle calls invisible; -1 = not compared
     int64_t parts_missed = -1;      ///< parts the oracle calls visible that were not drawn
 
