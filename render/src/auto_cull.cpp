@@ -11,10 +11,11 @@
 // (6.4): the current side's cost follows its frames, the other side is probed every few frames
 // (4 to 32), r = cost(occlusion) / cost(plain) of two probes in a row beyond a 5 % band changes
 // the side, and an occlusion frame that found nothing occluded sends auto to the plain side
-// at once. The cost of a frame = the CPU time of the side's traversal, its draws and queries,
-// and a glFinish after them (so the GPU's work counts: llvmpipe rasterizes asynchronously); the
-// clear and the transparent pass are outside it, both sides pay them alike. In a viewer this
-// glFinish costs the CPU/GPU overlap of one frame; bench waits for the GPU after every frame anyway.
+// at once. The cost of a frame = the owner's wall time of it, clear to glFinish, when the owner
+// reports one (bench: FrameRunner::frame_done); else the CPU time of the side's traversal, its
+// draws and queries and a glFinish after them (so the GPU's work counts: llvmpipe rasterizes
+// asynchronously). That glFinish costs the CPU/GPU overlap of a frame (the viewer); measured
+// on bench, it made the plain side 6-29 % slower than vfc on 6-8 ms frames, hence frame_done.
 // Probing costs at most 1/kMaxInterval of the difference between the sides in a steady stretch
 // (about 3 % where one side is twice as fast, plus a confirming probe per change); see docs/pay-only.md for the measurements.
 //
@@ -48,6 +49,7 @@ public:
         plain_->prepare(s);
         occlusion_->prepare(s);
         policy_ = AutoCullPolicy{};
+        owner_times_ = waiting_ = false;
     }
 
     void run(Frame& fr) override {
@@ -58,6 +60,18 @@ public:
 
         const auto t0 = Clock::now();
         (c.side == AutoCullPolicy::Plain ? plain_ : occlusion_)->run(fr);
+        const bool found_nothing =
+            c.side == AutoCullPolicy::Occlusion && st.queries_occluded == occluded0 && saved(st) == saved0;
+        st.auto_side = c.side;
+        st.auto_probe = c.probe;
+        st.auto_ratio = policy_.ratio();
+        if (owner_times_) {  // the cost arrives with frame_done, no extra synchronization
+            last_ = c;
+            last_nothing_ = found_nothing;
+            waiting_ = true;
+            return;
+        }
+        // No owner's frame time (yet): time the side and a glFinish here.
         fr.flush();
         if (fr.renderer()) {
             const auto t1 = Clock::now();
@@ -65,12 +79,14 @@ public:
             st.finish_ms += std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
         }
         const double cost = std::max(1e-6, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        policy_.learn(c, cost, found_nothing);
+        waiting_ = false;
+    }
 
-        const bool found_nothing = st.queries_occluded == occluded0 && saved(st) == saved0;
-        policy_.learn(c, cost, c.side == AutoCullPolicy::Occlusion && found_nothing);
-        st.auto_side = c.side;
-        st.auto_probe = c.probe;
-        st.auto_ratio = policy_.ratio();
+    void frame_done(double wall_ms) override {
+        owner_times_ = true;
+        if (waiting_) policy_.learn(last_, std::max(1e-6, wall_ms), last_nothing_);
+        waiting_ = false;
     }
 
 private:
@@ -82,6 +98,10 @@ private:
     std::unique_ptr<Traversal> plain_, occlusion_;
     std::string name_;
     AutoCullPolicy policy_;
+    bool owner_times_ = false;  ///< frame_done was called: the owner measures every frame
+    bool waiting_ = false;      ///< last_ waits for its frame_done
+    AutoCullPolicy::Choice last_;
+    bool last_nothing_ = false;
 };
 
 }  // namespace

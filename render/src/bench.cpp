@@ -132,6 +132,7 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
         st.update_passes = update_passes;
         if (renderer) gl_finish();
         st.wall_ms = std::max(1e-6, ms(Clock::now() - t0) - st.oracle_ms);
+        c.runner->frame_done(st.wall_ms);
         return st;
     };
     auto frame_context = [&](int fi) {

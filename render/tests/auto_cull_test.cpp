@@ -227,6 +227,34 @@ TEST_F(PayOnlyGl, AutoIsPixelIdenticalToNoCullingOnBothSides) {
     }
 }
 
+// The owner's frame times (FrameRunner::frame_done, as bench reports them) drive the choice,
+// and auto then adds no glFinish of its own.
+TEST_F(PayOnlyGl, AutoLearnsFromTheOwnersFrameTimes) {
+    const Scene city = make_city_scene(4);
+    SceneRenderer r(city);
+    Framebuffer fb(96, 72);
+    fb.bind();
+    FrameRunner run(city, &r, "vfc,auto");
+    const CameraPath walk = CameraPath::walk(city.world_bounds[0], {0, 1, 0});
+    std::vector<int> sides;
+    for (int i = 0; i < 8; ++i) {
+        FrameContext f = FrameContext::make(city, with_clip_planes(walk.frame(i, 8), city.world_bounds[0]), 96, 72);
+        f.frame = i;
+        const FrameStats st = run.run(f);
+        sides.push_back(st.auto_side);
+        if (i > 0) EXPECT_EQ(st.finish_ms, 0.0) << "frame " << i;  // timed by the owner
+        // Fed costs: the occlusion side 4x cheaper (unless it found nothing occluded).
+        run.frame_done(st.auto_side == 1 ? 2.0 : 8.0);
+    }
+    // Frame 0 plain, 1 probe, 2 confirming probe, then the occlusion side (the city's walk
+    // hides most blocks, so the queries find occluded boxes).
+    EXPECT_EQ(sides[0], 0);
+    EXPECT_EQ(sides[1], 1);
+    EXPECT_EQ(sides[2], 1);
+    for (size_t i = 3; i < 7; ++i) EXPECT_EQ(sides[i], 1) << "frame " << i;
+    EXPECT_EQ(sides[7], 0);  // kMinInterval frames after the change: a probe of the plain side
+}
+
 TEST_F(PayOnlyGl, NoQueryObjectsWithoutAnOcclusionStage) {
     const Scene city = make_city_scene(5);
     SceneRenderer r(city);

@@ -114,6 +114,9 @@ public:
     /// Visits the frame's nodes, calls Frame::draw for every part it keeps. The runner
     /// flushes and ends the frame after run() returns.
     virtual void run(Frame& fr) = 0;
+    /// The owner's wall time of the frame run() just drew (clear to glFinish, ms), when the
+    /// owner measures one (bench); `auto` learns its costs from it instead of a glFinish.
+    virtual void frame_done(double wall_ms) { (void)wall_ms; }
 };
 
 /// What a traversal, a test or an avoidance stage sees of the frame being run.
@@ -246,6 +249,8 @@ public:
     /// traversal, flush, end frame; no glFinish). Returns the frame's statistics (times are
     /// CPU times; the caller adds the wall time including glFinish).
     FrameStats run(const FrameContext& f);
+    /// Tells the traversal the wall time of the frame run() just drew (see Traversal::frame_done).
+    void frame_done(double wall_ms) { traversal_->frame_done(wall_ms); }
     /// Nodes moved between frames (a moving scene): `roots` are the subtrees whose world data
     /// were recomputed, `ancestors` the nodes refitted above them (DirtyPathUpdater's
     /// last_roots / last_ancestors). Refreshes every cache of world data (query-box inflation,
