@@ -9,6 +9,7 @@ void add_occlusion_techniques(std::vector<Technique>& t) {
     add_chc_technique(t);
     add_hiz_technique(t);
     add_cpu_avoidance_techniques(t);
+    add_auto_technique(t);
 }
 
 }  // namespace cad2sg::render
