@@ -132,8 +132,8 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
     };
     auto frame_context = [&](int fi) {
         pose(fi);
-        const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];  // moves with the scene
-        const Camera cam = with_clip_planes(path.frame(fi, opt.frames), bounds);
+        // Near fitted to the nearest part (camera.h); the scene moves with pose(fi).
+        const Camera cam = with_clip_planes(path.frame(fi, opt.frames), s);
         FrameContext fc = FrameContext::make(s, cam, opt.width, opt.height);
         fc.frame = fi;
         return fc;

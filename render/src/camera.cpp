@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace cad2sg::render {
 namespace {
@@ -37,11 +38,51 @@ glm::dmat4 view_matrix(const Camera& c) {
     return view_rotation(c) * glm::translate(glm::dmat4(1.0), -c.eye);
 }
 
+namespace {
+
+// The near and far distances both projections use (defaults for unset planes).
+void clip_range(const Camera& c, double& n, double& f) {
+    n = c.near_clip > 0.0 ? c.near_clip : 0.01;
+    f = c.far_clip > n ? c.far_clip : n * 1e4;
+}
+
+}  // namespace
+
 glm::dmat4 projection_matrix(const Camera& c, double aspect) {
-    const double n = c.near_clip > 0.0 ? c.near_clip : 0.01;
-    const double f = c.far_clip > n ? c.far_clip : n * 1e4;
+    double n = 0, f = 0;
+    clip_range(c, n, f);
     return glm::perspective(glm::radians(c.fov_y_deg), aspect, n, f);
 }
+
+glm::dmat4 reversed_z_projection(const Camera& c, double aspect) {
+    double n = 0, f = 0;
+    clip_range(c, n, f);
+    glm::dmat4 p = glm::perspective(glm::radians(c.fov_y_deg), aspect, n, f);  // x, y, w rows
+    // Row z (column-major p[col][row]): z_clip = A z_e + B, A = n / (f - n), B = n f / (f - n).
+    p[2][2] = n / (f - n);
+    p[3][2] = n * f / (f - n);
+    return p;
+}
+
+namespace {
+
+// Far plane: twice the distance of the farthest corner of `scene`. Reverse-Z's depth
+// 1 - d = A (z_e + f) / |z_e| is computed in float as A z_e + B: near the far plane the two
+// terms cancel and the relative error grows as f / (f - |z_e|); with f at twice the scene's
+// reach, every part keeps an error below 2^-23 of n / |z_e| (with x 1.01: 100 x worse).
+double fit_far(const Camera& c, const Aabb& scene) {
+    double far2 = 0.0;
+    for (int k = 0; k < 8; ++k) {
+        const glm::dvec3 p{(k & 1) ? scene.max.x : scene.min.x, (k & 2) ? scene.max.y : scene.min.y,
+                           (k & 4) ? scene.max.z : scene.min.z};
+        far2 = std::max(far2, glm::dot(p - c.eye, p - c.eye));
+    }
+    return std::max(std::sqrt(far2) * 2.0, 1e-6);
+}
+
+double box_distance(const glm::dvec3& eye, const Aabb& b) { return glm::length(glm::clamp(eye, b.min, b.max) - eye); }
+
+}  // namespace
 
 Camera with_clip_planes(Camera c, const Aabb& scene) {
     if (c.near_clip > 0.0 && c.far_clip > c.near_clip) return c;
@@ -50,17 +91,22 @@ Camera with_clip_planes(Camera c, const Aabb& scene) {
         c.far_clip = 1000.0;
         return c;
     }
-    double far2 = 0.0;
-    for (int k = 0; k < 8; ++k) {
-        const glm::dvec3 p{(k & 1) ? scene.max.x : scene.min.x, (k & 2) ? scene.max.y : scene.min.y,
-                           (k & 4) ? scene.max.z : scene.min.z};
-        far2 = std::max(far2, glm::dot(p - c.eye, p - c.eye));
+    c.far_clip = fit_far(c, scene);
+    c.near_clip = std::max(box_distance(c.eye, scene) * 0.95, c.far_clip * kMinNearFarRatio);
+    return c;
+}
+
+Camera with_clip_planes(Camera c, const Scene& s) {
+    if (c.near_clip > 0.0 && c.far_clip > c.near_clip) return c;
+    if (s.empty() || s.world_bounds[0].empty()) return with_clip_planes(c, Aabb{});
+    c.far_clip = fit_far(c, s.world_bounds[0]);
+    double nearest = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < s.node_count(); ++i) {
+        if (s.mesh[i] < 0 || s.world_bounds[i].empty()) continue;
+        nearest = std::min(nearest, box_distance(c.eye, s.world_bounds[i]));
     }
-    const double far_d = std::max(std::sqrt(far2) * 1.01, 1e-6);
-    const glm::dvec3 nearest = glm::clamp(c.eye, scene.min, scene.max);
-    const double dist = glm::length(nearest - c.eye);
-    c.far_clip = far_d;
-    c.near_clip = std::max(dist * 0.95, far_d * 2e-4);
+    if (!std::isfinite(nearest)) nearest = box_distance(c.eye, s.world_bounds[0]);
+    c.near_clip = std::clamp(nearest * 0.95, c.far_clip * kMinNearFarRatio, c.far_clip * 0.5);
     return c;
 }
 

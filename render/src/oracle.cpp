@@ -21,7 +21,7 @@ VisibilityOracle::VisibilityOracle(SceneRenderer& r, int width, int height)
     glCreateRenderbuffers(1, &ids_);
     glCreateRenderbuffers(1, &depth_);
     glNamedRenderbufferStorage(ids_, GL_R32UI, width, height);
-    glNamedRenderbufferStorage(depth_, GL_DEPTH24_STENCIL8, width, height);
+    glNamedRenderbufferStorage(depth_, GL_DEPTH32F_STENCIL8, width, height);  // as Framebuffer's default
     glNamedFramebufferRenderbuffer(fbo_, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, ids_);
     glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, depth_);
     const GLenum st = glCheckNamedFramebufferStatus(fbo_, GL_FRAMEBUFFER);
@@ -52,7 +52,8 @@ void VisibilityOracle::compute(const FrameContext& f, std::span<const uint32_t> 
     const GLuint zero[4] = {0, 0, 0, 0};
     glClearNamedFramebufferuiv(fbo_, GL_COLOR, 0, zero);
     glDepthMask(GL_TRUE);
-    glClearNamedFramebufferfi(fbo_, GL_DEPTH_STENCIL, 0, 1.0f, 0);
+    // The far plane's depth in the renderer's convention (camera.h): 0 under reverse-Z.
+    glClearNamedFramebufferfi(fbo_, GL_DEPTH_STENCIL, 0, renderer_.depth_reversed() ? 0.0f : 1.0f, 0);
     (void)renderer_.draw_ids(f, candidates);
     // Transparent parts: visible when a fragment passes the opaque depth (they never write
     // depth, so they cannot hide each other).

@@ -16,7 +16,9 @@
 
 #include "cad2sg/graph/atomic_file.h"
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/render/camera.h"
 #include "cad2sg/render/errors.h"
+#include "gl_program.h"
 
 namespace cad2sg::render {
 namespace {
@@ -106,40 +108,7 @@ out vec4 o_color;
 void main() { o_color = vec4(mix(u_bottom, u_top, clamp(v_t, 0.0, 1.0)), 1.0); }
 )";
 
-GLuint compile_shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, nullptr);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetShaderInfoLog(s, sizeof log, nullptr, log);
-        glDeleteShader(s);
-        throw RenderError(fmt::format("picture shader compilation failed: {}", log));
-    }
-    return s;
-}
-
-GLuint link_program(const char* vsrc, const char* fsrc) {
-    const GLuint vs = compile_shader(GL_VERTEX_SHADER, vsrc);
-    const GLuint fs = compile_shader(GL_FRAGMENT_SHADER, fsrc);
-    const GLuint prog = glCreateProgram();
-    glAttachShader(prog, vs);
-    glAttachShader(prog, fs);
-    glLinkProgram(prog);
-    glDeleteShader(vs);
-    glDeleteShader(fs);
-    GLint ok = 0;
-    glGetProgramiv(prog, GL_LINK_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetProgramInfoLog(prog, sizeof log, nullptr, log);
-        glDeleteProgram(prog);
-        throw RenderError(fmt::format("picture shader link failed: {}", log));
-    }
-    return prog;
-}
+GLuint link_program(const char* vsrc, const char* fsrc) { return detail::link_program("picture", vsrc, fsrc); }
 
 /// Vertex normals of `m`: its own, or area-weighted from the winding when it has none.
 std::vector<glm::vec3> vertex_normals(const Mesh& m) {
@@ -474,7 +443,7 @@ struct PictureRenderer::Impl {
             glCreateTextures(GL_TEXTURE_2D_MULTISAMPLE, 1, &ms_color_tex);
             glCreateTextures(GL_TEXTURE_2D_MULTISAMPLE, 1, &ms_depth_tex);
             glTextureStorage2DMultisample(ms_color_tex, samples, GL_RGBA8, w, h, GL_TRUE);
-            glTextureStorage2DMultisample(ms_depth_tex, samples, GL_DEPTH_COMPONENT24, w, h, GL_TRUE);
+            glTextureStorage2DMultisample(ms_depth_tex, samples, GL_DEPTH_COMPONENT32F, w, h, GL_TRUE);
             glNamedFramebufferTexture(msaa_fbo, GL_COLOR_ATTACHMENT0, ms_color_tex, 0);
             glNamedFramebufferTexture(msaa_fbo, GL_DEPTH_ATTACHMENT, ms_depth_tex, 0);
             GLint got = 0;
@@ -498,7 +467,7 @@ struct PictureRenderer::Impl {
             glCreateRenderbuffers(1, &msaa_color);
             glCreateRenderbuffers(1, &msaa_depth);
             glNamedRenderbufferStorage(msaa_color, GL_RGBA8, W, H);
-            glNamedRenderbufferStorage(msaa_depth, GL_DEPTH_COMPONENT24, W, H);
+            glNamedRenderbufferStorage(msaa_depth, GL_DEPTH_COMPONENT32F, W, H);
             glNamedFramebufferRenderbuffer(msaa_fbo, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color);
             glNamedFramebufferRenderbuffer(msaa_fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaa_depth);
         }
@@ -542,7 +511,10 @@ struct PictureRenderer::Impl {
         glDisable(GL_BLEND);
         glDisable(GL_CULL_FACE);
         glDepthMask(GL_TRUE);
-        glClearDepth(1.0);
+        // Reverse-Z into a float depth buffer, as SceneRenderer (camera.h): 1 = near plane,
+        // cleared to 0 (far), "nearer" = GREATER.
+        glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+        glClearDepth(0.0);
         glClear(GL_DEPTH_BUFFER_BIT);
         if (samples > 1) glEnable(GL_MULTISAMPLE);
 
@@ -554,13 +526,13 @@ struct PictureRenderer::Impl {
         glDrawArrays(GL_TRIANGLES, 0, 3);
 
         glEnable(GL_DEPTH_TEST);
-        glDepthFunc(GL_LEQUAL);
+        glDepthFunc(GL_GEQUAL);
         const glm::dmat4 rot = view_rotation(cam);
-        const glm::mat4 proj(projection_matrix(cam, double(w) / double(h)));
+        const glm::mat4 proj(reversed_z_projection(cam, double(w) / double(h)));
         const glm::vec3 up_eye = glm::vec3(glm::normalize(glm::dmat3(rot) * scene_up(scene)));
-        if (opt.edges) {  // surfaces behind the lines drawn on them
+        if (opt.edges) {  // surfaces behind the lines drawn on them (reverse-Z: behind = smaller)
             glEnable(GL_POLYGON_OFFSET_FILL);
-            glPolygonOffset(1.0f, 1.0f);
+            glPolygonOffset(-1.0f, -1.0f);
         }
         glUseProgram(surface);
         glBindVertexArray(vao);
@@ -625,6 +597,7 @@ struct PictureRenderer::Impl {
             glDepthMask(GL_TRUE);
             glDisable(GL_BLEND);
         }
+        glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);  // the GL default again
         glBlitNamedFramebuffer(msaa_fbo, fbo, 0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
         Image img{w, h, std::vector<uint8_t>(size_t(w) * size_t(h) * 4)};
         std::vector<uint8_t> tmp(img.rgba.size());

@@ -9,7 +9,9 @@
 #include <cmath>
 
 #include "cad2sg/graph/vertex_normals.h"
+#include "cad2sg/render/camera.h"
 #include "cad2sg/render/errors.h"
+#include "gl_program.h"
 
 namespace cad2sg::render {
 namespace {
@@ -79,21 +81,6 @@ out uint o_id;
 void main() { o_id = u_id; }
 )";
 
-GLuint compile(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, nullptr);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetShaderInfoLog(s, sizeof log, nullptr, log);
-        glDeleteShader(s);
-        throw RenderError(fmt::format("shader compilation failed: {}", log));
-    }
-    return s;
-}
-
 struct MeshRange {
     GLint base_vertex = 0;
     size_t first_index = 0;  // in the shared index buffer
@@ -125,7 +112,26 @@ struct SceneRenderer::Impl {
     size_t queries_used = 0;
     Material default_material;
 
-    explicit Impl(const Scene& s) : scene(s) {}
+    bool reversed = true;  // RenderSettings::reverse_z, fixed at construction
+
+    explicit Impl(const Scene& s, bool reverse_z) : scene(s), reversed(reverse_z) {}
+
+    /// The depth test that passes fragments nearer than the stored depth (`or_equal`: or as
+    /// near): GREATER / GEQUAL under reverse-Z (1 = near), LESS / LEQUAL otherwise (0 = near).
+    GLenum nearer(bool or_equal) const {
+        return reversed ? (or_equal ? GL_GEQUAL : GL_GREATER) : (or_equal ? GL_LEQUAL : GL_LESS);
+    }
+    /// Clip-space depth range of the convention: [0, w] under reverse-Z, [-w, w] otherwise.
+    /// Global context state; set before every pass (other code in the process may change it).
+    void set_clip_control() const {
+        glClipControl(GL_LOWER_LEFT, reversed ? GL_ZERO_TO_ONE : GL_NEGATIVE_ONE_TO_ONE);
+    }
+    /// The projection the GL draws with: f.projection (CPU convention) or its reverse-Z twin
+    /// (same x, y, w rows: both rasterize and clip alike; camera.h states the conventions).
+    glm::mat4 gl_projection(const FrameContext& f) const {
+        if (!reversed) return glm::mat4(f.projection);
+        return glm::mat4(reversed_z_projection(f.camera, double(f.width) / double(std::max(f.height, 1))));
+    }
     ~Impl() {
         if (program) glDeleteProgram(program);
         if (count_program) glDeleteProgram(count_program);
@@ -158,22 +164,24 @@ struct SceneRenderer::Impl {
         glVertexArrayAttribBinding(box_vao, 0, 0);
     }
 
-    /// Sets the state of query-box drawing: no color/depth/stencil writes, depth test LEQUAL,
-    /// no face culling, polygon offset toward the eye (see inflate_query_box).
+    /// Sets the state of query-box drawing: no color/depth/stencil writes, depth test "nearer
+    /// or equal" (GEQUAL under reverse-Z), no face culling, polygon offset toward the eye
+    /// (see inflate_query_box): +4 units under reverse-Z, where larger depth is nearer.
     void begin_boxes(const FrameContext& f) {
+        set_clip_control();
         glUseProgram(box_program);
         glBindVertexArray(box_vao);
         glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
         glDepthMask(GL_FALSE);
         glStencilMask(0);
         glEnable(GL_DEPTH_TEST);
-        glDepthFunc(GL_LEQUAL);
+        glDepthFunc(nearer(true));
         glDisable(GL_CULL_FACE);
         glDisable(GL_BLEND);
         glEnable(GL_POLYGON_OFFSET_FILL);
-        glPolygonOffset(-1.0f, -4.0f);
+        glPolygonOffset(reversed ? 1.0f : -1.0f, reversed ? 4.0f : -4.0f);
         glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(view_rotation(f.camera))));
-        glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(glm::mat4(f.projection)));
+        glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(gl_projection(f)));
     }
     void draw_box(const FrameContext& f, const Aabb& b) {
         const glm::vec3 lo(b.min - f.camera.eye), hi(b.max - f.camera.eye);
@@ -186,28 +194,10 @@ struct SceneRenderer::Impl {
         glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
         glDepthMask(GL_TRUE);
         glStencilMask(0xff);
-        glDepthFunc(GL_LESS);
+        glDepthFunc(nearer(false));
     }
 
-    static GLuint link(const char* vsrc, const char* fsrc) {
-        const GLuint vs = compile(GL_VERTEX_SHADER, vsrc);
-        const GLuint fs = compile(GL_FRAGMENT_SHADER, fsrc);
-        const GLuint prog = glCreateProgram();
-        glAttachShader(prog, vs);
-        glAttachShader(prog, fs);
-        glLinkProgram(prog);
-        glDeleteShader(vs);
-        glDeleteShader(fs);
-        GLint ok = 0;
-        glGetProgramiv(prog, GL_LINK_STATUS, &ok);
-        if (!ok) {
-            char log[2048];
-            glGetProgramInfoLog(prog, sizeof log, nullptr, log);
-            glDeleteProgram(prog);
-            throw RenderError(fmt::format("shader link failed: {}", log));
-        }
-        return prog;
-    }
+    static GLuint link(const char* vsrc, const char* fsrc) { return detail::link_program("renderer", vsrc, fsrc); }
     void build_program() { program = link(kVertexShader, kFragmentShader); }
 
     /// Camera-relative model-view of `node`: translate by (world - eye) in double, then rotate.
@@ -328,7 +318,7 @@ struct SceneRenderer::Impl {
         const Scene& s = scene;
         glUseProgram(ids ? id_program : program);
         glBindVertexArray(vao);
-        glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(glm::mat4(f.projection)));
+        glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(gl_projection(f)));
         const glm::dmat4 rot = view_rotation(f.camera);
         const glm::dvec3 eye = f.camera.eye;
         uint32_t last_node = UINT32_MAX;
@@ -411,7 +401,7 @@ struct SceneRenderer::Impl {
 };
 
 SceneRenderer::SceneRenderer(const Scene& s, RenderSettings settings)
-    : impl_(std::make_unique<Impl>(s)), settings_(settings) {
+    : impl_(std::make_unique<Impl>(s, settings.reverse_z)), settings_(settings) {
     impl_->build_program();
     impl_->upload();
 }
@@ -438,7 +428,8 @@ void SceneRenderer::begin_frame(const FrameContext& f) {
     for (size_t& u : im.pool_used) u = 0;
     glViewport(0, 0, f.width, f.height);
     glClearColor(settings_.background.r, settings_.background.g, settings_.background.b, 1.0f);
-    glClearDepth(1.0);
+    im.set_clip_control();
+    glClearDepth(im.reversed ? 0.0 : 1.0);  // the far plane's depth
     glClearStencil(0);
     glDepthMask(GL_TRUE);
     glStencilMask(0xff);
@@ -447,7 +438,7 @@ void SceneRenderer::begin_frame(const FrameContext& f) {
     glDisable(GL_STENCIL_TEST);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
-    glDepthFunc(settings_.ties_to_last ? GL_LEQUAL : GL_LESS);
+    glDepthFunc(im.nearer(settings_.ties_to_last));
     glDisable(GL_BLEND);
     glCullFace(GL_BACK);
 }
@@ -485,7 +476,7 @@ QueryTicket SceneRenderer::query_boxes(const FrameContext& f, std::span<const Aa
     for (const Aabb& b : boxes) im.draw_box(f, b);
     glEndQuery(target);
     im.end_boxes();
-    glDepthFunc(settings_.ties_to_last ? GL_LEQUAL : GL_LESS);
+    glDepthFunc(im.nearer(settings_.ties_to_last));
     return t;
 }
 
@@ -500,8 +491,9 @@ QueryTicket SceneRenderer::query_part(const FrameContext& f, uint32_t node) {
     const GLuint q = im.next_query(2, t);
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glDepthMask(GL_FALSE);
+    im.set_clip_control();
     glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
+    glDepthFunc(im.nearer(false));
     glDisable(GL_BLEND);
     glBeginQuery(GL_ANY_SAMPLES_PASSED, q);
     im.issue(f, all, settings_.gl_face_culling, counts, /*ids=*/true, /*probe=*/true);
@@ -572,8 +564,9 @@ DrawCounts SceneRenderer::draw_ids(const FrameContext& f, std::span<const uint32
     im.collect(f, parts, im.draws, transparent, counts, /*count_once=*/false);
     Impl::sort_draws(im.draws);
     glViewport(0, 0, f.width, f.height);
+    im.set_clip_control();
     glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
+    glDepthFunc(im.nearer(false));
     glDisable(GL_BLEND);
     glCullFace(GL_BACK);
     im.issue(f, im.draws, settings_.gl_face_culling, counts, true);
@@ -596,9 +589,10 @@ DrawCounts SceneRenderer::draw_counting(const FrameContext& f, std::span<const u
     glEnable(GL_BLEND);
     glBlendEquation(GL_FUNC_ADD);
     glBlendFunc(GL_ONE, GL_ONE);
+    im.set_clip_control();
     glUseProgram(im.count_program);
     glBindVertexArray(im.vao);
-    glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(glm::mat4(f.projection)));
+    glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(im.gl_projection(f)));
     const glm::dmat4 rot = view_rotation(f.camera);
     for (uint32_t node : parts) {
         const int32_t mi = s.mesh[node];
@@ -622,14 +616,15 @@ DrawCounts SceneRenderer::draw_counting(const FrameContext& f, std::span<const u
     return counts;
 }
 
-Framebuffer::Framebuffer(int width, int height) : width_(width), height_(height) {
+Framebuffer::Framebuffer(int width, int height, DepthFormat depth) : width_(width), height_(height) {
     if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
         throw RenderError(fmt::format("framebuffer size {}x{} is out of range", width, height));
     glCreateFramebuffers(1, &fbo_);
     glCreateRenderbuffers(1, &color_);
     glCreateRenderbuffers(1, &depth_);
     glNamedRenderbufferStorage(color_, GL_RGBA8, width, height);
-    glNamedRenderbufferStorage(depth_, GL_DEPTH24_STENCIL8, width, height);
+    glNamedRenderbufferStorage(depth_, depth == DepthFormat::Float32 ? GL_DEPTH32F_STENCIL8 : GL_DEPTH24_STENCIL8,
+                               width, height);
     glNamedFramebufferRenderbuffer(fbo_, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_);
     glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, depth_);
     const GLenum st = glCheckNamedFramebufferStatus(fbo_, GL_FRAMEBUFFER);

@@ -22,8 +22,13 @@ public:
     void begin_frame(Frame& fr) override {
         const FrameContext& f = fr.context();
         if (!rb_) {
+            // DepthReadback works in the CPU convention (0 = near, camera.h); a reverse-Z depth
+            // buffer holds 1 - d. The float subtraction errs by at most 2^-25, far inside
+            // DepthReadback::kDepthMargin (2^-20).
             rb_ = std::make_unique<DepthReadback>(f.width, f.height, [this](int x, int y, int w, int h, float* dst) {
                 renderer_->read_depth(x, y, w, h, dst);
+                if (renderer_->depth_reversed())
+                    for (size_t i = 0, n = size_t(w) * size_t(h); i < n; ++i) dst[i] = 1.0f - dst[i];
             });
         } else if (w_ != f.width || h_ != f.height) {
             rb_->resize(f.width, f.height);

@@ -11,14 +11,15 @@
 /// The runner calls on_drawn() after every part it draws (its ScreenBox: the part rasterizes
 /// only inside it), which clears `unused` and sets `invalid` on the tiles it touches. A tile is
 /// fetched only when a test reaches one of its pixels and it is invalid; the fetch callback
-/// (glReadPixels of GL_DEPTH_COMPONENT / GL_FLOAT in the runner) reads that rectangle.
+/// (glReadPixels of GL_DEPTH_COMPONENT / GL_FLOAT in the runner) reads that rectangle and
+/// hands it over in the CPU convention (camera.h: 0 = near; 1 - the GL value under reverse-Z).
 ///
 /// Conservative rasterization. A pixel p can receive a fragment of geometry inside the box only
 /// if its centre lies inside the box's silhouette; the test therefore visits every pixel whose
 /// centre lies within kCoverageMargin pixels of the silhouette (convex hull of the projected
 /// corners) and bounds the box's front depth there from below (max over the front faces'
 /// planes, box_silhouette.h). The pixel is hidden when that bound >= D(p) + kDepthMargin: GL's
-/// depth test LESS fails there for every fragment of the box and of geometry inside it (a bound
+/// "nearer" depth test (GREATER under reverse-Z) fails there for every fragment of the box and of geometry inside it (a bound
 /// beyond the far plane is hidden by the same rule, as D <= 1). The box is occluded when every visited pixel is hidden. The first visible
 /// pixel ends the test (early exit, as in the thesis). A box touching the near plane, or one
 /// whose silhouette has no area, is reported visible without a test.
@@ -40,7 +41,7 @@ public:
     static constexpr double kCoverageMargin = 1.0 / 16.0;
 
     /// Reads the depth of window pixels [x, x + w) x [y, y + h) (GL window coordinates, origin
-    /// bottom-left) into `dst`, row y first, `w` floats per row, window depth in [0,1].
+    /// bottom-left) into `dst`, row y first, `w` floats per row, window depth in [0,1], 0 = near.
     using Fetch = std::function<void(int x, int y, int w, int h, float* dst)>;
 
     struct Result {

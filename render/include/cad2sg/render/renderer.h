@@ -32,6 +32,13 @@ struct RenderSettings {
     /// instead of the first. Rendering a reference both ways finds the tie pixels, whose colour
     /// depends on the draw order only (bench --compare-to none reports them apart).
     bool ties_to_last = false;
+    /// Reverse-Z (default): the GL draws with reversed_z_projection and glClipControl
+    /// GL_ZERO_TO_ONE, depth cleared to 0 (far), test GREATER (GEQUAL with ties_to_last), so
+    /// window depth 1 is the near plane. Meant for a Framebuffer with DepthFormat::Float32,
+    /// whose float keeps the same relative precision at every distance. Off: the classic
+    /// convention (clear 1, LESS / LEQUAL, 0 = near), kept to measure what reverse-Z buys
+    /// (docs/hard-cases.md). Fixed at construction.
+    bool reverse_z = true;
 };
 
 struct DrawCounts {
@@ -40,11 +47,15 @@ struct DrawCounts {
     uint64_t triangles = 0;
 };
 
-/// An offscreen render target: RGBA8 color and a 24-bit depth + 8-bit stencil renderbuffer
-/// (the stencil test of thesis 4.3 needs the stencil planes).
+/// Depth planes of a Framebuffer: 32-bit float (for reverse-Z, the default) or 24-bit fixed.
+enum class DepthFormat : uint8_t { Float32, Fixed24 };
+
+/// An offscreen render target: RGBA8 color and a depth + 8-bit stencil renderbuffer
+/// (GL_DEPTH32F_STENCIL8 or GL_DEPTH24_STENCIL8; the stencil test of thesis 4.3 needs the
+/// stencil planes).
 class Framebuffer {
 public:
-    Framebuffer(int width, int height);
+    Framebuffer(int width, int height, DepthFormat depth = DepthFormat::Float32);
     ~Framebuffer();
     Framebuffer(const Framebuffer&) = delete;
     Framebuffer& operator=(const Framebuffer&) = delete;
@@ -95,7 +106,7 @@ public:
 
     /// Draws `boxes` (world AABBs; already inflated by the caller, see inflate_query_box)
     /// camera-relative like the geometry, with color, depth and stencil writes off, the depth
-    /// test GL_LEQUAL and face culling off, all under ONE query of `kind` (several boxes =
+    /// test "nearer or equal" (GL_GEQUAL under reverse-Z, GL_LEQUAL otherwise) and face culling off, all under ONE query of `kind` (several boxes =
     /// a multiquery, Mattausch et al. 2008). Does not wait. Returns the ticket.
     QueryTicket query_boxes(const FrameContext& f, std::span<const Aabb> boxes, QueryKind kind);
     /// True when the result of `t` can be read without waiting.
@@ -113,14 +124,21 @@ public:
                                               int y1, std::vector<uint8_t>* mask = nullptr);
     /// Reads the depth of window pixels [x, x+w) x [y, y+h) of the bound framebuffer as floats
     /// in [0,1], rows bottom to top (GL order), into `out` (w*h values). Waits for the GL.
+    /// The values are the GL's: 1 = near plane, 0 = far / cleared when depth_reversed(); the
+    /// CPU convention (0 = near) is 1 - value then.
     void read_depth(int x, int y, int w, int h, float* out);
+    /// True when this renderer draws with reverse-Z (RenderSettings::reverse_z): the depth
+    /// buffer holds 1 at the near plane and 0 at the far plane (clear value 0), and "nearer"
+    /// means a greater depth. Consumers of GL depth (zread, Hi-Z) convert with it.
+    [[nodiscard]] bool depth_reversed() const { return settings_.reverse_z; }
 
     /// Id pass of the oracle: draws the opaque primitives of `parts` into the bound R32UI
-    /// target with the depth test (GL_LESS, depth cleared by the caller), each fragment writing
+    /// target with the depth test (GL_GREATER / GL_LESS by depth_reversed(), depth cleared by the
+    /// caller to 0 / 1), each fragment writing
     /// the index of its part in `parts` plus 1. Transparent primitives are skipped.
     DrawCounts draw_ids(const FrameContext& f, std::span<const uint32_t> parts);
     /// Draws every primitive of part `node` under one GL_ANY_SAMPLES_PASSED query with color
-    /// and depth writes off and the depth test GL_LESS (the oracle's test of transparent parts
+    /// and depth writes off and the strict "nearer" depth test (the oracle's test of transparent parts
     /// against the opaque depth). Returns the ticket (query_result: 0 or 1).
     QueryTicket query_part(const FrameContext& f, uint32_t node);
     void set_ties_to_last(bool on) { settings_.ties_to_last = on; }
@@ -156,8 +174,9 @@ void bind_default_framebuffer();
 /// float(corner - eye) with an error of one ulp of D. 2^-16 is 2^8 such ulps. The second term
 /// keeps half a pixel between the silhouettes at the box's farthest depth, so sub-pixel vertex
 /// snapping (1/256 px on llvmpipe, 1/16 px at worst on GPUs) and the rasterizer's tie rules
-/// cannot drop a pixel the part covers. Depth: the query's GL_LEQUAL test and a polygon offset
-/// of -4 depth units keep the box's depth at or in front of the part's at every pixel.
+/// cannot drop a pixel the part covers. Depth: the query's "nearer or equal" test and a polygon
+/// offset of 4 depth units toward the eye (+4 under reverse-Z; a float depth buffer's unit is
+/// 2^-23 of the primitive's largest depth, so the offset is relative, as the error is) keep the box's depth at or in front of the part's at every pixel.
 /// Checked by the runner test QueryBoxes.InflationCoversEveryPixelOfThePart.
 [[nodiscard]] Aabb inflate_query_box(const Aabb& box, const glm::dvec3& eye, double origin_spread,
                                      double fov_y_deg, int height_px);

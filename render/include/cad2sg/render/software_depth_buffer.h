@@ -5,11 +5,12 @@
 ///
 /// Cells. The W x H viewport is divided into cells of cell_size x cell_size pixels from the
 /// bottom-left (GL window convention); edge cells hold only the window pixels they reach.
-/// Each cell stores s, window depth (GL default range [0,1]), with the invariant
+/// Each cell stores s, window depth in the CPU convention (camera.h: [0,1], 0 = near; the
+/// reverse-Z GL buffer holds 1 - that), with the invariant
 ///     D(p) <= s(cell) for every pixel p of the cell,
 /// where D is the frame's real GL depth buffer. clear() sets s = 1, the depth clear value,
 /// which is trivially such a bound. The invariant survives the rest of the frame because D
-/// only gets nearer (depth test LESS, writes only where a fragment passed): a bound on D stays
+/// only gets nearer (the "nearer" depth test, writes only where a fragment passed): a bound on D stays
 /// a bound. clear() must therefore come with every clear of the GL depth buffer.
 ///
 /// Insert (insert_occluded). A query that found box B occluded rasterized B's faces at every

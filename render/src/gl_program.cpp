@@ -1,0 +1,54 @@
+#include "gl_program.h"
+
+#include <fmt/format.h>
+
+#include "cad2sg/render/errors.h"
+
+namespace cad2sg::render::detail {
+namespace {
+
+GLuint compile(const char* what, GLenum type, const char* src) {
+    const GLuint s = glCreateShader(type);
+    glShaderSource(s, 1, &src, nullptr);
+    glCompileShader(s);
+    GLint ok = 0;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[2048] = {};
+        glGetShaderInfoLog(s, sizeof log, nullptr, log);
+        glDeleteShader(s);
+        throw RenderError(fmt::format("{} {} shader compilation failed: {}", what,
+                                      type == GL_VERTEX_SHADER ? "vertex" : "fragment", log));
+    }
+    return s;
+}
+
+}  // namespace
+
+GLuint link_program(const char* what, const char* vertex_src, const char* fragment_src) {
+    const GLuint vs = compile(what, GL_VERTEX_SHADER, vertex_src);
+    GLuint fs = 0;
+    try {
+        fs = compile(what, GL_FRAGMENT_SHADER, fragment_src);
+    } catch (...) {
+        glDeleteShader(vs);
+        throw;
+    }
+    const GLuint prog = glCreateProgram();
+    glAttachShader(prog, vs);
+    glAttachShader(prog, fs);
+    glLinkProgram(prog);
+    glDeleteShader(vs);  // flagged; freed with the program
+    glDeleteShader(fs);
+    GLint ok = 0;
+    glGetProgramiv(prog, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[2048] = {};
+        glGetProgramInfoLog(prog, sizeof log, nullptr, log);
+        glDeleteProgram(prog);
+        throw RenderError(fmt::format("{} shader link failed: {}", what, log));
+    }
+    return prog;
+}
+
+}  // namespace cad2sg::render::detail

@@ -1,0 +1,14 @@
+#pragma once
+// Shader programs of the render module: compile, link and check in one place (renderer.cpp,
+// picture.cpp). Requires a current OpenGL 4.5 context; epoxy must be included before this.
+#include <epoxy/gl.h>
+
+namespace cad2sg::render::detail {
+
+/// Compiles `vertex_src` and `fragment_src` (GLSL 4.50) and links them into a program; the
+/// shader objects are deleted after linking. Returns the program name (owned by the caller,
+/// glDeleteProgram). Throws RenderError naming `what` (e.g. "picture") and carrying the GL's
+/// info log when compiling or linking fails; nothing is left allocated then.
+[[nodiscard]] GLuint link_program(const char* what, const char* vertex_src, const char* fragment_src);
+
+}  // namespace cad2sg::render::detail
