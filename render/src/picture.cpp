@@ -18,6 +18,7 @@
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/render/camera.h"
 #include "cad2sg/render/errors.h"
+#include "gl_mesh_buffers.h"
 #include "gl_program.h"
 
 namespace cad2sg::render {
@@ -110,22 +111,6 @@ void main() { o_color = vec4(mix(u_bottom, u_top, clamp(v_t, 0.0, 1.0)), 1.0); }
 
 GLuint link_program(const char* vsrc, const char* fsrc) { return detail::link_program("picture", vsrc, fsrc); }
 
-/// Vertex normals of `m`: its own, or area-weighted from the winding when it has none.
-std::vector<glm::vec3> vertex_normals(const Mesh& m) {
-    if (m.normals.size() == m.positions.size()) return m.normals;
-    std::vector<glm::vec3> normals(m.positions.size(), glm::vec3(0.0f));
-    for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
-        const glm::vec3 a = m.positions[m.indices[t]], b = m.positions[m.indices[t + 1]],
-                        c = m.positions[m.indices[t + 2]];
-        const glm::vec3 n = glm::cross(b - a, c - a);
-        for (int j = 0; j < 3; ++j) normals[m.indices[t + j]] += n;
-    }
-    for (auto& n : normals) {
-        const float l = glm::length(n);
-        n = l > 0.0f ? n / l : glm::vec3(0.0f, 0.0f, 1.0f);
-    }
-    return normals;
-}
 
 /// One edge line as uploaded: 2 vertices x (position, midpoint, n1, n2, feature flag).
 constexpr int kEdgeFloats = 13;
@@ -345,7 +330,8 @@ struct PictureRenderer::Impl {
     const Scene& scene;
     PictureOptions opt;
     GLuint surface = 0, edge = 0, background = 0;
-    GLuint vao = 0, vbo = 0, ibo = 0, edge_vao = 0, edge_vbo = 0, empty_vao = 0;
+    detail::MeshBuffers mesh;  // the drawn meshes (triangles)
+    GLuint edge_vao = 0, edge_vbo = 0, empty_vao = 0;
     GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, fbo = 0, color = 0;
     GLuint ms_color_tex = 0, ms_depth_tex = 0;
     int samples = 1;
@@ -360,9 +346,9 @@ struct PictureRenderer::Impl {
     ~Impl() {
         for (GLuint p : {surface, edge, background})
             if (p) glDeleteProgram(p);
-        for (GLuint a : {vao, edge_vao, empty_vao})
+        for (GLuint a : {edge_vao, empty_vao})
             if (a) glDeleteVertexArrays(1, &a);
-        for (GLuint b : {vbo, ibo, edge_vbo})
+        for (GLuint b : {edge_vbo})
             if (b) glDeleteBuffers(1, &b);
         for (GLuint f : {msaa_fbo, fbo})
             if (f) glDeleteFramebuffers(1, &f);
@@ -373,45 +359,22 @@ struct PictureRenderer::Impl {
     }
 
     void upload() {
-        std::vector<float> verts;
-        std::vector<uint32_t> idx;
         std::vector<float> edge_verts;
         ranges.resize(scene.meshes.size());
         // Only meshes some node draws (LOD meshes are not drawn).
         std::vector<uint8_t> drawn(scene.meshes.size(), 0);
         for (size_t i = 0; i < scene.node_count(); ++i)
             if (scene.mesh[i] >= 0) drawn[size_t(scene.mesh[i])] = 1;
-        for (size_t k = 0; k < scene.meshes.size(); ++k) {
-            if (!drawn[k]) continue;
-            const Mesh& m = scene.meshes[k];
-            ranges[k].base_vertex = GLint(verts.size() / 6);
-            ranges[k].first_index = idx.size();
-            const std::vector<glm::vec3> normals = vertex_normals(m);
-            for (size_t v = 0; v < m.positions.size(); ++v)
-                verts.insert(verts.end(), {m.positions[v].x, m.positions[v].y, m.positions[v].z,
-                                           normals[v].x, normals[v].y, normals[v].z});
-            idx.insert(idx.end(), m.indices.begin(), m.indices.end());
+        detail::upload_meshes(scene.meshes, drawn, mesh, [&](size_t k, const std::vector<glm::vec3>& normals) {
+            ranges[k].base_vertex = mesh.ranges[k].base_vertex;
+            ranges[k].first_index = mesh.ranges[k].first_index;
             if (opt.edges) {
                 ranges[k].first_edge_vertex = GLint(edge_verts.size() / kEdgeFloats);
-                const size_t lines = append_mesh_edges(m, normals, opt.crease_angle_deg, edge_verts);
+                const size_t lines = append_mesh_edges(scene.meshes[k], normals, opt.crease_angle_deg, edge_verts);
                 ranges[k].edge_vertices = GLsizei(2 * lines);
                 edges += lines;
             }
-        }
-        glCreateVertexArrays(1, &vao);
-        glCreateBuffers(1, &vbo);
-        glCreateBuffers(1, &ibo);
-        glNamedBufferStorage(vbo, std::max<GLsizeiptr>(4, GLsizeiptr(verts.size() * sizeof(float))),
-                             verts.empty() ? nullptr : verts.data(), 0);
-        glNamedBufferStorage(ibo, std::max<GLsizeiptr>(4, GLsizeiptr(idx.size() * sizeof(uint32_t))),
-                             idx.empty() ? nullptr : idx.data(), 0);
-        glVertexArrayVertexBuffer(vao, 0, vbo, 0, 6 * sizeof(float));
-        glVertexArrayElementBuffer(vao, ibo);
-        for (GLuint a = 0; a < 2; ++a) {
-            glEnableVertexArrayAttrib(vao, a);
-            glVertexArrayAttribFormat(vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
-            glVertexArrayAttribBinding(vao, a, 0);
-        }
+        });
         glCreateVertexArrays(1, &empty_vao);
         if (opt.edges) {
             glCreateVertexArrays(1, &edge_vao);
@@ -535,7 +498,7 @@ struct PictureRenderer::Impl {
             glPolygonOffset(-1.0f, -1.0f);
         }
         glUseProgram(surface);
-        glBindVertexArray(vao);
+        glBindVertexArray(mesh.vao);
         glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(proj));
         glUniform3fv(4, 1, glm::value_ptr(up_eye));
         // Opaque primitives first, then transparent ones back to front (by box centre).
@@ -589,7 +552,7 @@ struct PictureRenderer::Impl {
             std::sort(transparent.begin(), transparent.end(),
                       [](const auto& a, const auto& b) { return a.first > b.first; });
             glUseProgram(surface);
-            glBindVertexArray(vao);
+            glBindVertexArray(mesh.vao);
             glEnable(GL_BLEND);
             glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
             glDepthMask(GL_FALSE);

@@ -8,9 +8,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "cad2sg/graph/vertex_normals.h"
 #include "cad2sg/render/camera.h"
 #include "cad2sg/render/errors.h"
+#include "gl_mesh_buffers.h"
 #include "gl_program.h"
 
 namespace cad2sg::render {
@@ -81,11 +81,6 @@ out uint o_id;
 void main() { o_id = u_id; }
 )";
 
-struct MeshRange {
-    GLint base_vertex = 0;
-    size_t first_index = 0;  // in the shared index buffer
-};
-
 struct Draw {
     uint64_t key;
     uint32_t node;
@@ -96,9 +91,9 @@ struct Draw {
 
 struct SceneRenderer::Impl {
     const Scene& scene;
-    GLuint program = 0, count_program = 0, vao = 0, vbo = 0, ibo = 0;
+    GLuint program = 0, count_program = 0;
+    detail::MeshBuffers mesh;  // every mesh, one range each
     GLuint box_program = 0, box_vao = 0, box_vbo = 0, box_ibo = 0, id_program = 0;
-    std::vector<MeshRange> ranges;
     std::vector<uint8_t> transparent_part;  // per node: has a transparent primitive
     std::vector<Draw> draws;
     std::vector<Draw> deferred;  // transparent draws of this frame, drawn by end_frame
@@ -137,9 +132,6 @@ struct SceneRenderer::Impl {
         if (count_program) glDeleteProgram(count_program);
         if (box_program) glDeleteProgram(box_program);
         if (id_program) glDeleteProgram(id_program);
-        if (vao) glDeleteVertexArrays(1, &vao);
-        if (vbo) glDeleteBuffers(1, &vbo);
-        if (ibo) glDeleteBuffers(1, &ibo);
         if (box_vao) glDeleteVertexArrays(1, &box_vao);
         if (box_vbo) glDeleteBuffers(1, &box_vbo);
         if (box_ibo) glDeleteBuffers(1, &box_ibo);
@@ -208,51 +200,7 @@ struct SceneRenderer::Impl {
     }
 
     void upload() {
-        size_t nv = 0, ni = 0;
-        for (const auto& m : scene.meshes) {
-            nv += m.positions.size();
-            ni += m.indices.size();
-        }
-        std::vector<float> verts;
-        verts.reserve(nv * 6);
-        std::vector<uint32_t> idx;
-        idx.reserve(ni);
-        ranges.resize(scene.meshes.size());
-        for (size_t k = 0; k < scene.meshes.size(); ++k) {
-            const Mesh& m = scene.meshes[k];
-            ranges[k].base_vertex = static_cast<GLint>(verts.size() / 6);
-            ranges[k].first_index = idx.size();
-            std::vector<glm::vec3> normals = m.normals;
-            if (normals.size() != m.positions.size()) {
-                // Area-weighted vertex normals from the winding (graph/vertex_normals.h).
-                normals.assign(m.positions.size(), glm::vec3(0.0f));
-                add_area_weighted_normals<glm::vec3>(m.positions, m.indices, normals);
-                for (auto& n : normals) n = unit_normal_or_up(n);
-            }
-            for (size_t v = 0; v < m.positions.size(); ++v) {
-                const glm::vec3& p = m.positions[v];
-                const glm::vec3& n = normals[v];
-                verts.insert(verts.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
-            }
-            idx.insert(idx.end(), m.indices.begin(), m.indices.end());
-        }
-        glCreateVertexArrays(1, &vao);
-        glCreateBuffers(1, &vbo);
-        glCreateBuffers(1, &ibo);
-        glNamedBufferStorage(vbo, std::max<GLsizeiptr>(4, verts.size() * sizeof(float)),
-                             verts.empty() ? nullptr : verts.data(), 0);
-        glNamedBufferStorage(ibo, std::max<GLsizeiptr>(4, idx.size() * sizeof(uint32_t)),
-                             idx.empty() ? nullptr : idx.data(), 0);
-        glVertexArrayVertexBuffer(vao, 0, vbo, 0, 6 * sizeof(float));
-        glVertexArrayElementBuffer(vao, ibo);
-        glEnableVertexArrayAttrib(vao, 0);
-        glEnableVertexArrayAttrib(vao, 1);
-        glVertexArrayAttribFormat(vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
-        glVertexArrayAttribFormat(vao, 1, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float));
-        glVertexArrayAttribBinding(vao, 0, 0);
-        glVertexArrayAttribBinding(vao, 1, 0);
-        if (glGetError() != GL_NO_ERROR) throw RenderError("uploading meshes failed (out of GPU memory?)");
-
+        detail::upload_meshes(scene.meshes, {}, mesh);
         transparent_part.assign(scene.node_count(), 0);
         counted_stamp.assign(scene.node_count(), 0);
         for (size_t i = 0; i < scene.node_count(); ++i) {
@@ -303,7 +251,7 @@ struct SceneRenderer::Impl {
         });
     }
     void draw_range(uint32_t node, const Primitive& pr, DrawCounts& counts) {
-        const MeshRange& r = ranges[scene.mesh[node]];
+        const detail::MeshRange& r = mesh.ranges[scene.mesh[node]];
         glDrawElementsBaseVertex(GL_TRIANGLES, GLsizei(pr.index_count), GL_UNSIGNED_INT,
                                  reinterpret_cast<const void*>((r.first_index + pr.first_index) * sizeof(uint32_t)),
                                  r.base_vertex);
@@ -317,7 +265,7 @@ struct SceneRenderer::Impl {
         if (list.empty()) return;
         const Scene& s = scene;
         glUseProgram(ids ? id_program : program);
-        glBindVertexArray(vao);
+        glBindVertexArray(mesh.vao);
         glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(gl_projection(f)));
         const glm::dmat4 rot = view_rotation(f.camera);
         const glm::dvec3 eye = f.camera.eye;
@@ -591,7 +539,7 @@ DrawCounts SceneRenderer::draw_counting(const FrameContext& f, std::span<const u
     glBlendFunc(GL_ONE, GL_ONE);
     im.set_clip_control();
     glUseProgram(im.count_program);
-    glBindVertexArray(im.vao);
+    glBindVertexArray(im.mesh.vao);
     glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(im.gl_projection(f)));
     const glm::dmat4 rot = view_rotation(f.camera);
     for (uint32_t node : parts) {
@@ -600,7 +548,7 @@ DrawCounts SceneRenderer::draw_counting(const FrameContext& f, std::span<const u
         const Mesh& m = s.meshes[mi];
         ++counts.parts;
         glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(im.model_view(node, rot, f.camera.eye))));
-        const MeshRange& r = im.ranges[mi];
+        const detail::MeshRange& r = im.mesh.ranges[mi];
         for (const Primitive& pr : m.primitives) {
             if (pr.index_count == 0) continue;
             glDrawElementsBaseVertex(GL_TRIANGLES, GLsizei(pr.index_count), GL_UNSIGNED_INT,
