@@ -3,7 +3,8 @@
 /// software occlusion tests (software depth buffer, thesis 5.3; depth read-back, thesis 4.2).
 ///
 /// A perspective projection maps the box to a convex polyhedron in window space (x, y in
-/// pixels, z = window depth in [0,1] for the GL default depth range). Its silhouette is the
+/// pixels, z = window depth in [0,1] for the GL default depth range, 0 = near: the CPU convention
+/// of camera.h, whatever the GL's depth buffer stores). Its silhouette is the
 /// convex hull of the 8 projected corners; over the silhouette, the depth of the box's front
 /// surface is front(x, y) = max over the front-facing faces k of plane_k(x, y), an affine
 /// function each (window z is affine over the window image of a plane): a ray along window z

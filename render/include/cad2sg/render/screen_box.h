@@ -23,7 +23,8 @@ struct ScreenBox {
     glm::dvec2 max{0.0};
     /// Every pixel the rectangle touches: columns [x0, x1), rows [y0, y1).
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-    /// Nearest window depth ([0,1], GL default depth range) of the clipped box; 0 when the box
+    /// Nearest window depth ([0,1], GL default depth range: 0 = near, the CPU convention of
+    /// camera.h; a reverse-Z GL depth buffer holds 1 - this) of the clipped box; 0 when the box
     /// crosses the near plane.
     double min_depth = 1.0;
     /// False when the box lies wholly behind the near plane or outside the viewport.
