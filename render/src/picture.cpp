@@ -16,7 +16,10 @@
 
 #include "cad2sg/graph/atomic_file.h"
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/render/camera.h"
 #include "cad2sg/render/errors.h"
+#include "gl_mesh_buffers.h"
+#include "gl_program.h"
 
 namespace cad2sg::render {
 namespace {
@@ -106,57 +109,8 @@ out vec4 o_color;
 void main() { o_color = vec4(mix(u_bottom, u_top, clamp(v_t, 0.0, 1.0)), 1.0); }
 )";
 
-GLuint compile_shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, nullptr);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetShaderInfoLog(s, sizeof log, nullptr, log);
-        glDeleteShader(s);
-        throw RenderError(fmt::format("picture shader compilation failed: {}", log));
-    }
-    return s;
-}
+GLuint link_program(const char* vsrc, const char* fsrc) { return detail::link_program("picture", vsrc, fsrc); }
 
-GLuint link_program(const char* vsrc, const char* fsrc) {
-    const GLuint vs = compile_shader(GL_VERTEX_SHADER, vsrc);
-    const GLuint fs = compile_shader(GL_FRAGMENT_SHADER, fsrc);
-    const GLuint prog = glCreateProgram();
-    glAttachShader(prog, vs);
-    glAttachShader(prog, fs);
-    glLinkProgram(prog);
-    glDeleteShader(vs);
-    glDeleteShader(fs);
-    GLint ok = 0;
-    glGetProgramiv(prog, GL_LINK_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetProgramInfoLog(prog, sizeof log, nullptr, log);
-        glDeleteProgram(prog);
-        throw RenderError(fmt::format("picture shader link failed: {}", log));
-    }
-    return prog;
-}
-
-/// Vertex normals of `m`: its own, or area-weighted from the winding when it has none.
-std::vector<glm::vec3> vertex_normals(const Mesh& m) {
-    if (m.normals.size() == m.positions.size()) return m.normals;
-    std::vector<glm::vec3> normals(m.positions.size(), glm::vec3(0.0f));
-    for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
-        const glm::vec3 a = m.positions[m.indices[t]], b = m.positions[m.indices[t + 1]],
-                        c = m.positions[m.indices[t + 2]];
-        const glm::vec3 n = glm::cross(b - a, c - a);
-        for (int j = 0; j < 3; ++j) normals[m.indices[t + j]] += n;
-    }
-    for (auto& n : normals) {
-        const float l = glm::length(n);
-        n = l > 0.0f ? n / l : glm::vec3(0.0f, 0.0f, 1.0f);
-    }
-    return normals;
-}
 
 /// One edge line as uploaded: 2 vertices x (position, midpoint, n1, n2, feature flag).
 constexpr int kEdgeFloats = 13;
@@ -376,7 +330,8 @@ struct PictureRenderer::Impl {
     const Scene& scene;
     PictureOptions opt;
     GLuint surface = 0, edge = 0, background = 0;
-    GLuint vao = 0, vbo = 0, ibo = 0, edge_vao = 0, edge_vbo = 0, empty_vao = 0;
+    detail::MeshBuffers mesh;  // the drawn meshes (triangles)
+    GLuint edge_vao = 0, edge_vbo = 0, empty_vao = 0;
     GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, fbo = 0, color = 0;
     GLuint ms_color_tex = 0, ms_depth_tex = 0;
     int samples = 1;
@@ -391,9 +346,9 @@ struct PictureRenderer::Impl {
     ~Impl() {
         for (GLuint p : {surface, edge, background})
             if (p) glDeleteProgram(p);
-        for (GLuint a : {vao, edge_vao, empty_vao})
+        for (GLuint a : {edge_vao, empty_vao})
             if (a) glDeleteVertexArrays(1, &a);
-        for (GLuint b : {vbo, ibo, edge_vbo})
+        for (GLuint b : {edge_vbo})
             if (b) glDeleteBuffers(1, &b);
         for (GLuint f : {msaa_fbo, fbo})
             if (f) glDeleteFramebuffers(1, &f);
@@ -404,45 +359,22 @@ struct PictureRenderer::Impl {
     }
 
     void upload() {
-        std::vector<float> verts;
-        std::vector<uint32_t> idx;
         std::vector<float> edge_verts;
         ranges.resize(scene.meshes.size());
         // Only meshes some node draws (LOD meshes are not drawn).
         std::vector<uint8_t> drawn(scene.meshes.size(), 0);
         for (size_t i = 0; i < scene.node_count(); ++i)
             if (scene.mesh[i] >= 0) drawn[size_t(scene.mesh[i])] = 1;
-        for (size_t k = 0; k < scene.meshes.size(); ++k) {
-            if (!drawn[k]) continue;
-            const Mesh& m = scene.meshes[k];
-            ranges[k].base_vertex = GLint(verts.size() / 6);
-            ranges[k].first_index = idx.size();
-            const std::vector<glm::vec3> normals = vertex_normals(m);
-            for (size_t v = 0; v < m.positions.size(); ++v)
-                verts.insert(verts.end(), {m.positions[v].x, m.positions[v].y, m.positions[v].z,
-                                           normals[v].x, normals[v].y, normals[v].z});
-            idx.insert(idx.end(), m.indices.begin(), m.indices.end());
+        detail::upload_meshes(scene.meshes, drawn, mesh, [&](size_t k, const std::vector<glm::vec3>& normals) {
+            ranges[k].base_vertex = mesh.ranges[k].base_vertex;
+            ranges[k].first_index = mesh.ranges[k].first_index;
             if (opt.edges) {
                 ranges[k].first_edge_vertex = GLint(edge_verts.size() / kEdgeFloats);
-                const size_t lines = append_mesh_edges(m, normals, opt.crease_angle_deg, edge_verts);
+                const size_t lines = append_mesh_edges(scene.meshes[k], normals, opt.crease_angle_deg, edge_verts);
                 ranges[k].edge_vertices = GLsizei(2 * lines);
                 edges += lines;
             }
-        }
-        glCreateVertexArrays(1, &vao);
-        glCreateBuffers(1, &vbo);
-        glCreateBuffers(1, &ibo);
-        glNamedBufferStorage(vbo, std::max<GLsizeiptr>(4, GLsizeiptr(verts.size() * sizeof(float))),
-                             verts.empty() ? nullptr : verts.data(), 0);
-        glNamedBufferStorage(ibo, std::max<GLsizeiptr>(4, GLsizeiptr(idx.size() * sizeof(uint32_t))),
-                             idx.empty() ? nullptr : idx.data(), 0);
-        glVertexArrayVertexBuffer(vao, 0, vbo, 0, 6 * sizeof(float));
-        glVertexArrayElementBuffer(vao, ibo);
-        for (GLuint a = 0; a < 2; ++a) {
-            glEnableVertexArrayAttrib(vao, a);
-            glVertexArrayAttribFormat(vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
-            glVertexArrayAttribBinding(vao, a, 0);
-        }
+        });
         glCreateVertexArrays(1, &empty_vao);
         if (opt.edges) {
             glCreateVertexArrays(1, &edge_vao);
@@ -474,7 +406,7 @@ struct PictureRenderer::Impl {
             glCreateTextures(GL_TEXTURE_2D_MULTISAMPLE, 1, &ms_color_tex);
             glCreateTextures(GL_TEXTURE_2D_MULTISAMPLE, 1, &ms_depth_tex);
             glTextureStorage2DMultisample(ms_color_tex, samples, GL_RGBA8, w, h, GL_TRUE);
-            glTextureStorage2DMultisample(ms_depth_tex, samples, GL_DEPTH_COMPONENT24, w, h, GL_TRUE);
+            glTextureStorage2DMultisample(ms_depth_tex, samples, GL_DEPTH_COMPONENT32F, w, h, GL_TRUE);
             glNamedFramebufferTexture(msaa_fbo, GL_COLOR_ATTACHMENT0, ms_color_tex, 0);
             glNamedFramebufferTexture(msaa_fbo, GL_DEPTH_ATTACHMENT, ms_depth_tex, 0);
             GLint got = 0;
@@ -498,7 +430,7 @@ struct PictureRenderer::Impl {
             glCreateRenderbuffers(1, &msaa_color);
             glCreateRenderbuffers(1, &msaa_depth);
             glNamedRenderbufferStorage(msaa_color, GL_RGBA8, W, H);
-            glNamedRenderbufferStorage(msaa_depth, GL_DEPTH_COMPONENT24, W, H);
+            glNamedRenderbufferStorage(msaa_depth, GL_DEPTH_COMPONENT32F, W, H);
             glNamedFramebufferRenderbuffer(msaa_fbo, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color);
             glNamedFramebufferRenderbuffer(msaa_fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaa_depth);
         }
@@ -542,7 +474,10 @@ struct PictureRenderer::Impl {
         glDisable(GL_BLEND);
         glDisable(GL_CULL_FACE);
         glDepthMask(GL_TRUE);
-        glClearDepth(1.0);
+        // Reverse-Z into a float depth buffer, as SceneRenderer (camera.h): 1 = near plane,
+        // cleared to 0 (far), "nearer" = GREATER.
+        glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+        glClearDepth(0.0);
         glClear(GL_DEPTH_BUFFER_BIT);
         if (samples > 1) glEnable(GL_MULTISAMPLE);
 
@@ -554,16 +489,16 @@ struct PictureRenderer::Impl {
         glDrawArrays(GL_TRIANGLES, 0, 3);
 
         glEnable(GL_DEPTH_TEST);
-        glDepthFunc(GL_LEQUAL);
+        glDepthFunc(GL_GEQUAL);
         const glm::dmat4 rot = view_rotation(cam);
-        const glm::mat4 proj(projection_matrix(cam, double(w) / double(h)));
+        const glm::mat4 proj(reversed_z_projection(cam, double(w) / double(h)));
         const glm::vec3 up_eye = glm::vec3(glm::normalize(glm::dmat3(rot) * scene_up(scene)));
-        if (opt.edges) {  // surfaces behind the lines drawn on them
+        if (opt.edges) {  // surfaces behind the lines drawn on them (reverse-Z: behind = smaller)
             glEnable(GL_POLYGON_OFFSET_FILL);
-            glPolygonOffset(1.0f, 1.0f);
+            glPolygonOffset(-1.0f, -1.0f);
         }
         glUseProgram(surface);
-        glBindVertexArray(vao);
+        glBindVertexArray(mesh.vao);
         glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(proj));
         glUniform3fv(4, 1, glm::value_ptr(up_eye));
         // Opaque primitives first, then transparent ones back to front (by box centre).
@@ -617,7 +552,7 @@ struct PictureRenderer::Impl {
             std::sort(transparent.begin(), transparent.end(),
                       [](const auto& a, const auto& b) { return a.first > b.first; });
             glUseProgram(surface);
-            glBindVertexArray(vao);
+            glBindVertexArray(mesh.vao);
             glEnable(GL_BLEND);
             glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
             glDepthMask(GL_FALSE);
@@ -625,6 +560,7 @@ struct PictureRenderer::Impl {
             glDepthMask(GL_TRUE);
             glDisable(GL_BLEND);
         }
+        glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);  // the GL default again
         glBlitNamedFramebuffer(msaa_fbo, fbo, 0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
         Image img{w, h, std::vector<uint8_t>(size_t(w) * size_t(h) * 4)};
         std::vector<uint8_t> tmp(img.rgba.size());
