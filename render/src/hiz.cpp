@@ -174,7 +174,7 @@ private:
             const glm::dvec4 c = f.clip_from_world * glm::dvec4((k & 1) ? q.max.x : q.min.x,
                                                                 (k & 2) ? q.max.y : q.min.y,
                                                                 (k & 4) ? q.max.z : q.min.z, 1.0);
-            nearest = dc.nearer(nearest, DepthConvention::window_depth(c.z / c.w));
+            nearest = dc.nearer(nearest, dc.window_depth(c.z / c.w));
         }
         return dc.hidden(nearest, pyramid_.farthest(sb.x0, sb.y0, sb.x1, sb.y1));
     }

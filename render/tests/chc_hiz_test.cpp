@@ -131,6 +131,12 @@ TEST(DepthConvention, ComparisonAndReductionFlipWithReverseZ) {
     EXPECT_TRUE(rev.hidden(0.2, 0.5f));
     EXPECT_FALSE(rev.hidden(0.5, 0.5f));
     EXPECT_FALSE(usual.hidden(0.5 + DepthConvention::kMargin / 2, 0.5f));
+    // Box depths come from the CPU's classic clip matrix (-1 = near); with reverse-Z the GL's
+    // window depth of the same point is 1 minus the classic one (same near and far planes).
+    EXPECT_DOUBLE_EQ(usual.window_depth(-1.0), 0.0);
+    EXPECT_DOUBLE_EQ(rev.window_depth(-1.0), 1.0);
+    EXPECT_DOUBLE_EQ(rev.window_depth(0.5), 0.25);
+    EXPECT_DOUBLE_EQ(rev.nearer(rev.window_depth(-0.5), rev.window_depth(0.5)), rev.window_depth(-0.5));
 }
 
 }  // namespace

@@ -39,7 +39,14 @@ struct DepthConvention {
     [[nodiscard]] float farther(float a, float b) const { return reversed ? (a < b ? a : b) : (a > b ? a : b); }
     /// The nearer of two depths.
     [[nodiscard]] double nearer(double a, double b) const { return reversed ? (a > b ? a : b) : (a < b ? a : b); }
-    [[nodiscard]] static double window_depth(double ndc_z) { return ndc_z * 0.5 + 0.5; }
+    /// The GL's window depth of a point whose CPU clip z / w is `ndc_z` (FrameContext's
+    /// clip_from_world: classic OpenGL, -1 = near). With reverse-Z the GL draws with the same
+    /// near and far planes (camera.h), and its window depth is exactly 1 minus the classic one;
+    /// computed here in double, so the pyramid (the GL's own values) is compared unconverted.
+    [[nodiscard]] double window_depth(double ndc_z) const {
+        const double classic = ndc_z * 0.5 + 0.5;
+        return reversed ? 1.0 - classic : classic;
+    }
     /// True when geometry whose nearest window depth is `box_nearest` lies behind everything
     /// drawn over an area whose farthest drawn depth is `area_farthest` (strictly, by kMargin).
     [[nodiscard]] bool hidden(double box_nearest, float area_farthest) const {

@@ -149,9 +149,6 @@ public:
     /// additive blending, every fragment writing 1.0 to every channel; state restored after.
     DrawCounts draw_counting(const FrameContext& f, std::span<const uint32_t> parts);
     [[nodiscard]] const RenderSettings& settings() const { return settings_; }
-    /// The depth convention: false = depth 0 at the near plane, 1 at the far plane, test LESS
-    /// (GL default). Techniques comparing depths (Hi-Z's DepthConvention) take it from here.
-    [[nodiscard]] bool depth_reversed() const { return false; }
     [[nodiscard]] const Scene& scene() const;
     void set_gl_face_culling(bool on) { settings_.gl_face_culling = on; }
 
