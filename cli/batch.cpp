@@ -3,11 +3,32 @@
 // journal, progress and summaries.
 //
 // Why processes and not threads: OpenCASCADE 7.6 aborts or overflows its stack on some inputs
-// (recursive assembly transfer), and no in-process handler can recover from that. A worker is
-// the same executable started in a hidden mode; it may convert several files in turn (it is
-// replaced after --worker-files), so the start-up cost is paid once per few files, and a crash
-// costs only the file in flight: the parent sees the pipe close, reaps the worker, reports the
+// (recursive assembly transfer), and no in-process handler can recover from that. A worker
+// may convert several files in turn (it is replaced after --worker-files), and a crash costs
+// only the file in flight: the parent sees the pipe close, reaps the worker, reports the
 // signal and the last stage the worker streamed, removes the partial output and starts a new one.
+//
+// How a worker starts (docs/batch.md, "Worker start-up"): by default the batch process forks
+// itself and the child runs the worker loop without exec. Exec'ing the executable costs ~0.6 s
+// per worker on the 2-core reference machine, nearly all of it the dynamic loader binding
+// OpenCASCADE's ~118,000 relocations (LD_DEBUG=statistics) and the page faults of it; a fork
+// of the already loaded batch process costs milliseconds. fork() is only safe in a process
+// with one thread (POSIX: the child gets one thread, and a lock another thread held -- malloc's
+// arenas, OpenCASCADE's Standard_Mutex, OSD_ThreadPool's queues -- stays locked forever). The
+// batch process is single-threaded by construction: its poll loop never converts, so
+// OpenCASCADE never starts its thread pool there (OSD_ThreadPool::DefaultPool() creates its
+// threads on first use, in BRepMesh's parallel meshing, only in workers). That is checked, not
+// assumed: a fork happens only while /proc/self/status says "Threads: 1"; otherwise (or with
+// --worker-exec) the worker is exec'd as before.
+//
+// Reuse and the per-file limits. RLIMIT_AS is per process, so in a reused worker a file would
+// start with what earlier files left mapped. Two rules keep --max-memory a per-file limit:
+// (1) after each file the worker trims its heap and reports its address space; one that grew
+// more than a quarter of the limit above its start-up size is replaced before its next file;
+// (2) a file that crashes or runs out of memory in a worker that had converted other files is
+// converted again in a fresh worker, and only that result counts, so a reported crash or
+// out_of_memory always happened in a process that had converted nothing else (a timeout is not
+// retried: it would cost the timeout twice).
 #include "batch.h"
 
 #include <fcntl.h>
@@ -30,6 +51,7 @@
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
+#include <deque>
 #include <map>
 #include <set>
 #include <sstream>
@@ -46,6 +68,10 @@ using nlohmann::json;
 namespace {
 
 constexpr const char* kVersion = "cad2sg 0.1.0";
+
+/// A reused worker whose address space grew by more than this fraction of --max-memory over
+/// its start-up size is replaced before its next file (see the top of this file).
+constexpr double kRecycleFraction = 0.25;
 
 /// Extensions a directory walk takes when no --include is given (lower case).
 const std::set<std::string> kCadExtensions = {".step", ".stp", ".p21", ".iges", ".igs",
@@ -393,7 +419,8 @@ struct Worker {
     Clock::time_point started;
     std::string stage;
     double fraction = 0.0;
-    unsigned files = 0;
+    unsigned files = 0;      ///< files this worker finished
+    double base_vm_mb = 0;   ///< its address space when ready
     bool ready = false;
     bool timed_out = false;
 };
@@ -557,16 +584,33 @@ private:
         int startup_failures = 0;
         for (;;) {
             if (g_interrupt) return;
-            // Hand out work: idle ready workers first, then new workers up to --jobs.
+            // Hand out work: idle ready workers first, then new workers up to --jobs. Files to
+            // redo in a fresh worker go to workers that have converted nothing yet; a used idle
+            // worker is retired to make room for one when no fresh worker is coming.
             for (auto& w : workers_) {
+                if (!(w.ready && w.job < 0 && w.in >= 0)) continue;
+                if (!fresh_only_.empty()) {
+                    if (w.files == 0) {
+                        dispatch(w, fresh_only_.front());
+                        fresh_only_.pop_front();
+                        continue;
+                    }
+                    size_t fresh = jobs_ - std::min<size_t>(jobs_, workers_.size());
+                    for (const auto& o : workers_) fresh += (o.files == 0 && o.job < 0 && o.in >= 0) ? 1 : 0;
+                    if (fresh < fresh_only_.size()) {
+                        ::close(w.in);  // exits at end of input; a fresh one replaces it
+                        w.in = -1;
+                        continue;
+                    }
+                }
                 advance();
-                if (next >= mine_.size()) break;
-                if (w.ready && w.job < 0 && w.in >= 0) dispatch(w, next++);
+                if (next >= mine_.size()) continue;
+                dispatch(w, next++);
             }
             advance();
             size_t idle = 0;
             for (auto& w : workers_) idle += (w.job < 0 && w.in >= 0) ? 1 : 0;
-            size_t pending = 0;
+            size_t pending = fresh_only_.size();
             for (size_t s = next; s < mine_.size(); ++s) pending += records_[s].is_null() ? 1 : 0;
             while (workers_.size() < jobs_ && pending > idle) {
                 workers_.push_back(spawn());
@@ -574,7 +618,7 @@ private:
             }
             bool busy = false;
             for (auto& w : workers_) busy = busy || w.job >= 0;
-            if (next >= mine_.size() && !busy) return;
+            if (next >= mine_.size() && !busy && fresh_only_.empty()) return;
 
             std::vector<pollfd> fds;
             for (auto& w : workers_) fds.push_back({w.ev, POLLIN, 0});
@@ -606,7 +650,18 @@ private:
         }
     }
 
+    /// True while this process has exactly one thread (a fork is then safe: see the top).
+    static bool single_threaded() {
+        std::ifstream in("/proc/self/status");
+        std::string line;
+        while (std::getline(in, line))
+            if (line.rfind("Threads:", 0) == 0) return std::stoi(line.substr(8)) == 1;
+        return false;
+    }
+
     Worker spawn() {
+        const bool bare_fork = !b_.worker_exec && single_threaded();
+        std::fflush(nullptr);  // nothing buffered is written twice by the child
         int in[2], ev[2];
         if (::pipe2(in, O_CLOEXEC) != 0 || ::pipe2(ev, O_CLOEXEC) != 0)
             throw Error(std::string("pipe: ") + std::strerror(errno));
@@ -618,7 +673,7 @@ private:
         const pid_t pid = ::fork();
         if (pid < 0) throw Error(std::string("fork: ") + std::strerror(errno));
         if (pid == 0) {
-            // The child: only async-signal-safe calls until exec.
+            // The child: only async-signal-safe calls until exec (or the bare fork's worker).
             ::setpgid(0, 0);  // a terminal's Ctrl-C reaches the parent only; it stops workers
             ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // a killed parent takes its workers with it
             if (::getppid() != parent) ::_exit(1);
@@ -638,12 +693,28 @@ private:
             if (null >= 0) ::dup2(null, 1);
             const int lg = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
             if (lg >= 0) ::dup2(lg, 2);
+            if (bare_fork) {
+                // One thread (checked before the fork): the whole library is usable here. The
+                // batch's own descriptors (the journal, the other workers' pipes: a copy of a
+                // worker's stdin here would keep it from ever seeing end of input) are closed,
+                // and the child never returns into the batch's code.
+                ::close_range(4, ~0u, 0);
+                ::prctl(PR_SET_NAME, "cad2sg-worker");
+                int code = 1;
+                try {
+                    code = run_batch_worker();
+                } catch (...) {
+                }
+                std::fflush(nullptr);
+                ::_exit(code);
+            }
             char arg0[] = "cad2sg";
             char arg1[] = "__batch-worker";
             char* argv[] = {arg0, arg1, nullptr};
             ::execv(exe_.c_str(), argv);
             ::_exit(127);
         }
+        ++(bare_fork ? forked_ : execd_);
         ::close(in[0]);
         ::close(ev[1]);
         ::fcntl(ev[0], F_SETFL, ::fcntl(ev[0], F_GETFL) | O_NONBLOCK);
@@ -697,6 +768,7 @@ private:
             const std::string ev = j.value("ev", "");
             if (ev == "ready") {
                 w.ready = true;
+                w.base_vm_mb = j.value("vm_mb", 0.0);
             } else if (ev == "stage" && j.value("id", -2L) == w.job) {
                 w.stage = j.value("stage", "");
                 w.fraction = j.value("fraction", 0.0);
@@ -745,11 +817,33 @@ private:
             r["stage"] = w.stage;
         }
         w.job = -1;
-        if (++w.files >= worker_files_ && w.in >= 0) {  // replaced: it exits at end of input
+        if (r["status"] == "out_of_memory" && retry_in_fresh_worker(w, slot, r)) {
+            ::close(w.in);  // its heap is suspect: replaced as well
+            w.in = -1;
+            return;
+        }
+        const double grown = ev.value("vm_mb", 0.0) - w.base_vm_mb;
+        if (grown > kRecycleFraction * memory_mb_) ++recycled_;
+        if ((++w.files >= worker_files_ || grown > kRecycleFraction * memory_mb_) &&
+            w.in >= 0) {  // replaced: it exits at end of input
             ::close(w.in);
             w.in = -1;
         }
         record(slot, std::move(r));
+    }
+
+    /// Rule (2) at the top: a file that crashed or ran out of memory in a worker that had
+    /// converted other files goes back to the queue, for a fresh worker only, once. True when
+    /// it was queued (the record `r` is then dropped: the fresh run's result counts).
+    bool retry_in_fresh_worker(const Worker& w, size_t slot, const json& r) {
+        const std::string st = r.value("status", "");
+        if (w.files == 0 || (st != "crashed" && st != "out_of_memory")) return false;
+        if (!retried_.insert(slot).second) return false;
+        fresh_only_.push_back(slot);
+        if (!lines_) clear_bar();
+        spdlog::debug("{}: {} in a reused worker; converting it again in a fresh one",
+                      mine_[slot]->input, st);
+        return true;
     }
 
     /// The worker's pipe closed: wait for it and report the file in flight, if any.
@@ -785,7 +879,10 @@ private:
             }
             remove_temporaries(e.output, w.pid);
             w.job = -1;
-            record(slot, std::move(r));
+            if (!w.timed_out && retry_in_fresh_worker(w, slot, r)) {
+            } else {
+                record(slot, std::move(r));
+            }
         } else if (w.job >= 0) {
             remove_temporaries(mine_[static_cast<size_t>(w.job)]->output, w.pid);
         }
@@ -923,6 +1020,10 @@ private:
         summary["max_memory_mb"] = memory_mb_;
         summary["timeout_s"] = b_.timeout_s;
         summary["jobs"] = jobs_;
+        summary["workers"] = {{"forked", forked_},
+                              {"execd", execd_},
+                              {"replaced_after_growth", recycled_},
+                              {"files_redone_in_fresh_worker", retried_.size()}};
         if (!json_path_.empty() && (final_write || json_path_ != "-")) write_json(json_path_, summary);
         if (!b_.csv.empty() && (final_write || b_.csv != "-")) write_batch_csv(b_.csv, recs);
         return summary;
@@ -959,7 +1060,9 @@ private:
     double memory_mb_ = 0;
     unsigned worker_files_ = 16;
     std::vector<Worker> workers_;
-    unsigned spawned_ = 0;
+    unsigned spawned_ = 0, forked_ = 0, execd_ = 0, recycled_ = 0;
+    std::deque<size_t> fresh_only_;  ///< slots to convert again in a fresh worker (rule 2)
+    std::set<size_t> retried_;       ///< slots queued in fresh_only_ once already
     size_t done_ = 0, failed_ = 0, resumed_ = 0;
     int64_t done_bytes_ = 0, total_bytes_ = 0;
     double seconds_ = 0;
@@ -1002,6 +1105,9 @@ std::shared_ptr<BatchOptions> add_batch_options(CLI::App& app) {
     add(app.add_option("--worker-files", b->worker_files,
                        "Batch: files a worker process converts before it is replaced (default 16)")
             ->check(CLI::Range(1, 100000)));
+    add(app.add_flag("--worker-exec", b->worker_exec,
+                     "Batch: start each worker by exec'ing cad2sg (a clean image, ~0.6 s each) "
+                     "instead of forking the single-threaded batch process (milliseconds)"));
     add(app.add_flag("--in-process", b->in_process,
                      "Batch: convert in this process on --jobs threads, without isolation, limits, "
                      "resume or directories (the batch of cad2sg 0.1)"));

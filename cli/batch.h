@@ -33,6 +33,7 @@ struct BatchOptions {
     std::string journal;                 ///< default: OUT/.cad2sg-batch/journal[-K-of-N].jsonl
     unsigned worker_files = 0;           ///< files per worker before it is replaced; 0 = auto
     bool in_process = false;             ///< today's threaded batch, without isolation
+    bool worker_exec = false;            ///< start workers by exec, never by a bare fork
     /// Options of the main job that a batch must not forward to its workers (its own, -o,
     /// --json, --jobs): filled by add_batch_options and setup_main_job's caller.
     std::vector<const CLI::Option*> not_forwarded;
@@ -51,6 +52,10 @@ bool batch_requested(const std::vector<std::string>& inputs, const BatchOptions&
 int run_batch(const CLI::App& app, const std::vector<std::string>& inputs,
               const std::string& out_dir, const std::string& json, unsigned jobs,
               const BatchOptions& b);
+
+/// The worker's loop (`cad2sg __batch-worker`, batch_worker.cpp): jobs on stdin, events on
+/// fd 3. Called after exec, or in a child forked from a single-threaded batch (batch.cpp).
+int run_batch_worker();
 
 /// Per-file record keys whose values vary from run to run (timings, memory, resume flags):
 /// left out when summaries are compared.

@@ -6,7 +6,10 @@
 //                  with its fraction), done (exit code, error line, the JSON report, peak RSS)
 // stdout goes to /dev/null (the human summaries and OpenCASCADE's chatter), stderr to a log
 // file the parent reads when the worker dies. The parent sets RLIMIT_AS / RLIMIT_CORE before
-// exec, and kills the worker on timeout; a crash costs the file in flight only.
+// exec (or after fork, when the batch forks its workers without exec: batch.cpp), and kills the
+// worker on timeout; a crash costs the file in flight only. After each file the worker gives
+// freed memory back (malloc_trim) and reports its address space (VmSize, what RLIMIT_AS
+// counts), so that the parent can replace a worker that a file left grown (batch.cpp).
 //
 // Test builds (CAD2SG_TEST_HOOKS defined: the cad2sg_test_hooks executable, never the
 // installed cad2sg) honour CAD2SG_TEST_FAULT="KIND[@STAGE]=SUBSTRING;..." to make the
@@ -15,6 +18,7 @@
 // (allocates until the allocator gives up). STAGE: "read" (default, as
 // the file starts) or "tessellate" (on the importer's first tessellation progress).
 #include <fcntl.h>
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -67,6 +71,15 @@ double peak_rss_mb() {
     std::string line;
     while (std::getline(in, line))
         if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+    return 0.0;
+}
+
+/// Address space of this process in MiB (Linux VmSize): what RLIMIT_AS limits.
+double address_space_mb() {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("VmSize:", 0) == 0) return std::stod(line.substr(7)) / 1024.0;
     return 0.0;
 }
 
@@ -150,7 +163,9 @@ struct Job {
 #endif
 };
 
-int run_worker() {
+}  // namespace
+
+int run_batch_worker() {
     spdlog::set_level(spdlog::level::err);  // warnings travel in the JSON report
     EventPipe events;
     std::mutex job_mu;
@@ -180,7 +195,7 @@ int run_worker() {
         }
 #endif
     });
-    events.send({{"ev", "ready"}, {"pid", ::getpid()}});
+    events.send({{"ev", "ready"}, {"pid", ::getpid()}, {"vm_mb", address_space_mb()}});
 
     std::string line;
     while (std::getline(std::cin, line)) {
@@ -255,6 +270,8 @@ int run_worker() {
             done["report"] = nlohmann::json::parse(in, nullptr, false);
         }
         ::unlink(json_path.c_str());
+        ::malloc_trim(0);  // freed heap back to the system before the address space is read
+        done["vm_mb"] = address_space_mb();
         {
             std::lock_guard lock(job_mu);
             job.id = -1;
@@ -264,10 +281,11 @@ int run_worker() {
     return 0;
 }
 
+namespace {
 const bool registered = register_command(
     "__batch-worker", "internal: a worker process of the isolated batch", [](CLI::App& cmd) {
         cmd.group("");  // hidden from --help
-        return [] { return run_worker(); };
+        return [] { return run_batch_worker(); };
     });
 
 }  // namespace
