@@ -792,6 +792,9 @@ private:
         const int code = ev.value("code", 1);
         r["seconds"] = {{"total", ev.value("seconds", 0.0)}};
         r["peak_rss_mb"] = ev.value("peak_rss_mb", 0.0);
+        // The worker's address space after this file, over its start-up size (what the
+        // replacement rule watches).
+        r["worker_growth_mb"] = ev.value("vm_mb", 0.0) - w.base_vm_mb;
         if (code == 0 && ev.contains("report") && ev["report"].is_object()) {
             const json& rep = ev["report"];
             const json imp = rep.value("import", json::object());
@@ -1139,7 +1142,8 @@ int run_batch(const CLI::App& app, const std::vector<std::string>& inputs, const
 }
 
 const std::vector<std::string>& volatile_record_keys() {
-    static const std::vector<std::string> keys = {"seconds", "stage_seconds", "peak_rss_mb", "resumed"};
+    static const std::vector<std::string> keys = {"seconds", "stage_seconds", "peak_rss_mb", "resumed",
+                                                  "worker_growth_mb"};
     return keys;
 }
 
