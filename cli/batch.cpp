@@ -69,6 +69,12 @@ namespace {
 
 constexpr const char* kVersion = "cad2sg 0.1.0";
 
+/// Files a worker converts before it is replaced (--worker-files). Each fresh worker pays
+/// OpenCASCADE's lazy initialisation again (~0.3 s on its first file on the loaded reference
+/// machine: 0.48 s for screw.step first, 0.14-0.20 s after), so the count is high; memory
+/// growth and crashes are handled by the rules at the top, not by this count.
+constexpr unsigned kWorkerFiles = 64;
+
 /// A reused worker whose address space grew by more than this fraction of --max-memory over
 /// its start-up size is replaced before its next file (see the top of this file).
 constexpr double kRecycleFraction = 0.25;
@@ -466,7 +472,7 @@ public:
 
         const double ram_mb = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGESIZE)) / 1048576.0;
         memory_mb_ = b.max_memory_mb > 0 ? b.max_memory_mb : std::max(4096.0, 0.9 * ram_mb / jobs_);
-        worker_files_ = b.worker_files ? b.worker_files : 16;
+        worker_files_ = b.worker_files ? b.worker_files : kWorkerFiles;
         human_ = json_path == "-" ? stderr : stdout;
         lines_ = !::isatty(::fileno(human_));
         bar_ = ::isatty(STDERR_FILENO);
@@ -1061,7 +1067,7 @@ private:
     fs::path journal_path_, tmp_;
     std::string exe_;
     double memory_mb_ = 0;
-    unsigned worker_files_ = 16;
+    unsigned worker_files_ = kWorkerFiles;
     std::vector<Worker> workers_;
     unsigned spawned_ = 0, forked_ = 0, execd_ = 0, recycled_ = 0;
     std::deque<size_t> fresh_only_;  ///< slots to convert again in a fresh worker (rule 2)
@@ -1106,7 +1112,8 @@ std::shared_ptr<BatchOptions> add_batch_options(CLI::App& app) {
                        "Batch: the resume journal (default: OUT/.cad2sg-batch/journal.jsonl, "
                        "journal-K-of-N.jsonl with --shard; none without -o)"));
     add(app.add_option("--worker-files", b->worker_files,
-                       "Batch: files a worker process converts before it is replaced (default 16)")
+                       "Batch: files a worker process converts before it is replaced (default 64; "
+                       "sooner when a file grew it by a quarter of --max-memory)")
             ->check(CLI::Range(1, 100000)));
     add(app.add_flag("--worker-exec", b->worker_exec,
                      "Batch: start each worker by exec'ing cad2sg (a clean image, ~0.6 s each) "
