@@ -24,6 +24,7 @@ ratios of medians of the same run, files/s, and the isolated batch's peak memory
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -136,14 +137,18 @@ def main():
             bdir = os.path.join(tmp, name)
             link_batch(files, bdir)
             times = {c: [] for c in configs}
+            cpu = {c: [] for c in configs}  # user + system seconds of all processes of a run
             summary = os.path.join(tmp, f"{name}-summary.json")
             for r in range(rounds):
                 for cfg in configs:
                     dest = os.path.join(tmp, f"out-{name}-{cfg}")
                     shutil.rmtree(dest, ignore_errors=True)
                     t0 = time.time()
+                    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
                     run_config(cad2sg, cfg, bdir, dest, a.deflection, summary)
                     times[cfg].append(time.time() - t0)
+                    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+                    cpu[cfg].append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
                     shutil.rmtree(dest, ignore_errors=True)
                 print(f"{name} round {r + 1}: " + ", ".join(f"{c} {times[c][-1]:.2f} s" for c in configs),
                       file=sys.stderr, flush=True)
@@ -152,6 +157,7 @@ def main():
             results["batches"][name] = {
                 "files": len(files), "bytes": sum(os.path.getsize(f) for f in files), "rounds": rounds,
                 "times": times, "medians": {c: statistics.median(t) for c, t in times.items()},
+                "cpu": cpu, "cpu_medians": {c: statistics.median(t) for c, t in cpu.items()},
                 "counts": s.get("counts"), "workers": s.get("workers"),
                 "peak_rss_mb_median": statistics.median(rss) if rss else None,
                 "peak_rss_mb_max": max(rss) if rss else None}
@@ -161,14 +167,17 @@ def main():
 
     print(f"machine: {results['cores']} cores, shared; before: {results['uptime_before']}; "
           f"after: {results['uptime_after']}")
-    print("| batch | files | MB | config | median s | files/s | vs in-process | rounds (s) |")
-    print("| --- | ---: | ---: | --- | ---: | ---: | ---: | --- |")
+    print("| batch | files | MB | config | median s | files/s | vs in-process | CPU s (median) | CPU vs in-process | rounds (s) |")
+    print("| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | --- |")
     for name, b in results["batches"].items():
         base = b["medians"].get("inproc")
+        cbase = b["cpu_medians"].get("inproc")
         for c, m in b["medians"].items():
             ratio = f"{100 * (m / base - 1):+.1f} %" if base else ""
+            cm = b["cpu_medians"][c]
+            cratio = f"{100 * (cm / cbase - 1):+.1f} %" if cbase else ""
             print(f"| {name} | {b['files']} | {b['bytes'] / 1e6:.1f} | {c} | {m:.2f} | {b['files'] / m:.2f} | "
-                  f"{ratio} | {' '.join(f'{t:.2f}' for t in b['times'][c])} |")
+                  f"{ratio} | {cm:.2f} | {cratio} | {' '.join(f'{t:.2f}' for t in b['times'][c])} |")
         print(f"<!-- {name}: counts {b['counts']}, workers {b['workers']}, peak MB/file median "
               f"{b['peak_rss_mb_median']} max {b['peak_rss_mb_max']} -->")
     if a.json:

@@ -15,7 +15,8 @@
 // installed cad2sg) honour CAD2SG_TEST_FAULT="KIND[@STAGE]=SUBSTRING;..." to make the
 // conversion of every input whose path contains SUBSTRING fail as KIND: segv (a write
 // through a null pointer), abort, stack (unbounded recursion), hang (sleeps forever), oom
-// (allocates until the allocator gives up). STAGE: "read" (default, as
+// (allocates until the allocator gives up), leak (maps 2560 MiB it never frees nor touches:
+// the address space grows, the file still converts). STAGE: "read" (default, as
 // the file starts) or "tessellate" (on the importer's first tessellation progress).
 #include <fcntl.h>
 #include <malloc.h>
@@ -143,6 +144,10 @@ void inject(const Fault& f) {
         overflow_stack(0);
     } else if (f.kind == "hang") {
         for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+    } else if (f.kind == "leak") {
+        // malloc of this size is an mmap: address space, no resident pages.
+        static std::vector<void*> kept;
+        kept.push_back(std::malloc(size_t(2560) << 20));
     } else if (f.kind == "oom") {
         // Until RLIMIT_AS makes new throw std::bad_alloc. The limit counts address space, so
         // the pages are not touched (which would only slow the test on a loaded machine).

@@ -180,6 +180,32 @@ def check_faults(cad2sg, hooks, corpus, out):
     if "cut.stp" in st:
         fail("a deleted input is still in the summary")
     print("ok --retry-failed: failed files redone, done ones kept")
+    check_growth(cad2sg, hooks, corpus, os.path.join(out, "growth"))
+
+
+def check_growth(cad2sg, hooks, corpus, out):
+    """A reused worker that a file grew by more than a quarter of --max-memory (address space,
+    what RLIMIT_AS counts) is replaced before its next file; the others keep their worker."""
+    src = fresh(os.path.join(out, "in"))
+    screw = os.path.join(corpus, "step/screw.step")
+    for name in ("a.step", "b_leak.step", "c.step", "d.step"):
+        shutil.copy(screw, os.path.join(src, name))
+    summary_path = os.path.join(out, "summary.json")
+    # 8192 MB: the threshold (2048 MB) is far above what a file's threads map on a many-core
+    # machine, and far below the 2560 MB the leak maps.
+    p, secs = run([hooks, src, "-o", os.path.join(out, "glb"), "--jobs", "1", "--max-memory", "8192",
+                   "--json", summary_path], env=dict(os.environ, CAD2SG_TEST_FAULT="leak=/b_leak"))
+    if p.returncode != 0:
+        fail(f"growth: exit {p.returncode}: {p.stderr[-300:]}")
+    s = json.load(open(summary_path))
+    growth = {os.path.basename(r["input"]): r["worker_growth_mb"] for r in s["files"]}
+    w = s["workers"]
+    if w["replaced_after_growth"] != 1 or w["forked"] != 2 or growth["b_leak.step"] < 2048:
+        fail(f"growth: workers {w}, growth per file {growth}: expected one replacement after b_leak")
+    if growth["c.step"] > 2048:
+        fail(f"growth: the file after the leak ran in the grown worker ({growth})")
+    print(f"ok growth: the worker grown {growth['b_leak.step']:.0f} MB by one file was replaced, "
+          f"the others kept theirs ({secs:.1f} s)")
 
 
 def make_inputs(corpus, src, copies):
