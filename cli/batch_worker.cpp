@@ -6,15 +6,20 @@
 //                  with its fraction), done (exit code, error line, the JSON report, peak RSS)
 // stdout goes to /dev/null (the human summaries and OpenCASCADE's chatter), stderr to a log
 // file the parent reads when the worker dies. The parent sets RLIMIT_AS / RLIMIT_CORE before
-// exec, and kills the worker on timeout; a crash costs the file in flight only.
+// exec (or after fork, when the batch forks its workers without exec: batch.cpp), and kills the
+// worker on timeout; a crash costs the file in flight only. After each file the worker gives
+// freed memory back (malloc_trim) and reports its address space (VmSize, what RLIMIT_AS
+// counts), so that the parent can replace a worker that a file left grown (batch.cpp).
 //
 // Test builds (CAD2SG_TEST_HOOKS defined: the cad2sg_test_hooks executable, never the
 // installed cad2sg) honour CAD2SG_TEST_FAULT="KIND[@STAGE]=SUBSTRING;..." to make the
 // conversion of every input whose path contains SUBSTRING fail as KIND: segv (a write
 // through a null pointer), abort, stack (unbounded recursion), hang (sleeps forever), oom
-// (allocates until the allocator gives up). STAGE: "read" (default, as
+// (allocates until the allocator gives up), leak (maps 2560 MiB it never frees nor touches:
+// the address space grows, the file still converts). STAGE: "read" (default, as
 // the file starts) or "tessellate" (on the importer's first tessellation progress).
 #include <fcntl.h>
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -67,6 +72,15 @@ double peak_rss_mb() {
     std::string line;
     while (std::getline(in, line))
         if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+    return 0.0;
+}
+
+/// Address space of this process in MiB (Linux VmSize): what RLIMIT_AS limits.
+double address_space_mb() {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("VmSize:", 0) == 0) return std::stod(line.substr(7)) / 1024.0;
     return 0.0;
 }
 
@@ -130,6 +144,10 @@ void inject(const Fault& f) {
         overflow_stack(0);
     } else if (f.kind == "hang") {
         for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+    } else if (f.kind == "leak") {
+        // malloc of this size is an mmap: address space, no resident pages.
+        static std::vector<void*> kept;
+        kept.push_back(std::malloc(size_t(2560) << 20));
     } else if (f.kind == "oom") {
         // Until RLIMIT_AS makes new throw std::bad_alloc. The limit counts address space, so
         // the pages are not touched (which would only slow the test on a loaded machine).
@@ -150,7 +168,9 @@ struct Job {
 #endif
 };
 
-int run_worker() {
+}  // namespace
+
+int run_batch_worker() {
     spdlog::set_level(spdlog::level::err);  // warnings travel in the JSON report
     EventPipe events;
     std::mutex job_mu;
@@ -180,7 +200,7 @@ int run_worker() {
         }
 #endif
     });
-    events.send({{"ev", "ready"}, {"pid", ::getpid()}});
+    events.send({{"ev", "ready"}, {"pid", ::getpid()}, {"vm_mb", address_space_mb()}});
 
     std::string line;
     while (std::getline(std::cin, line)) {
@@ -255,6 +275,8 @@ int run_worker() {
             done["report"] = nlohmann::json::parse(in, nullptr, false);
         }
         ::unlink(json_path.c_str());
+        ::malloc_trim(0);  // freed heap back to the system before the address space is read
+        done["vm_mb"] = address_space_mb();
         {
             std::lock_guard lock(job_mu);
             job.id = -1;
@@ -264,10 +286,11 @@ int run_worker() {
     return 0;
 }
 
+namespace {
 const bool registered = register_command(
     "__batch-worker", "internal: a worker process of the isolated batch", [](CLI::App& cmd) {
         cmd.group("");  // hidden from --help
-        return [] { return run_worker(); };
+        return [] { return run_batch_worker(); };
     });
 
 }  // namespace
