@@ -7,6 +7,10 @@
 #include <StepBasic_Product.hxx>
 #include <StepBasic_ProductDefinition.hxx>
 #include <StepBasic_ProductDefinitionFormation.hxx>
+#include <StepGeom_BSplineCurve.hxx>
+#include <StepGeom_BSplineSurface.hxx>
+#include <StepGeom_HArray1OfCartesianPoint.hxx>
+#include <StepGeom_HArray2OfCartesianPoint.hxx>
 #include <StepGeom_Line.hxx>
 #include <StepGeom_Placement.hxx>
 #include <StepGeom_Vector.hxx>
@@ -174,6 +178,29 @@ class Checker {
             return l->Pnt().IsNull() ? "pnt" : l->Dir().IsNull() ? "dir" : nullptr;
         if (auto v = Handle(StepShape_VertexPoint)::DownCast(e); !v.IsNull())
             return v->VertexGeometry().IsNull() ? "vertex_geometry" : nullptr;
+        // A control-point grid is loaded as rows x (the first row's length): a row shorter
+        // than the first (a ragged grid, or a point that names no CARTESIAN_POINT) leaves null
+        // points, which StepToGeom::MakeBSplineSurface dereferences (SIGSEGV in
+        // StepGeom_CartesianPoint::NbCoordinates: bug28366_fuselage.stp with one row made 8
+        // points longer). The same holds for a curve's control points.
+        if (auto b = Handle(StepGeom_BSplineSurface)::DownCast(e); !b.IsNull()) {
+            const Handle(StepGeom_HArray2OfCartesianPoint) g = b->ControlPointsList();
+            if (g.IsNull()) return "control_points_list";
+            for (Standard_Integer i = g->LowerRow(); i <= g->UpperRow(); ++i)
+                for (Standard_Integer j = g->LowerCol(); j <= g->UpperCol(); ++j)
+                    if (g->Value(i, j).IsNull())
+                        return "complete control_points_list (rows of unequal length, or a "
+                               "point that is not a CARTESIAN_POINT)";
+            return nullptr;
+        }
+        if (auto b = Handle(StepGeom_BSplineCurve)::DownCast(e); !b.IsNull()) {
+            const Handle(StepGeom_HArray1OfCartesianPoint) g = b->ControlPointsList();
+            if (g.IsNull()) return "control_points_list";
+            for (Standard_Integer i = g->Lower(); i <= g->Upper(); ++i)
+                if (g->Value(i).IsNull())
+                    return "complete control_points_list (a point that is not a CARTESIAN_POINT)";
+            return nullptr;
+        }
         // Not listed, because OpenCASCADE 7.6 copes with them null (tried one by one): the
         // ends of a NEXT_ASSEMBLY_USAGE_OCCURRENCE, CONTEXT_DEPENDENT_SHAPE_REPRESENTATION,
         // ITEM_DEFINED_TRANSFORMATION and SHAPE_DEFINITION_REPRESENTATION, a formation's

@@ -128,5 +128,22 @@ TEST(StepReferenceCheck, NestingIsCountedOutsideStringsAndComments) {
     EXPECT_EQ(deep.line, 3u);
 }
 
+TEST(StepReferenceCheck, RaggedBSplineControlGridIsRefused) {
+    // OpenCASCADE loads the grid as rows x (first row's length): a shorter row leaves null
+    // points that StepToGeom::MakeBSplineSurface dereferences (a real SIGSEGV, e2e test
+    // hostile_step_ragged_bspline on a corpus file). 2x2 points, degree 1, used by a face.
+    const std::string pts =
+        "#50=CARTESIAN_POINT('',(0.,0.,0.));\n#51=CARTESIAN_POINT('',(1.,0.,0.));\n"
+        "#52=CARTESIAN_POINT('',(0.,1.,0.));\n#53=CARTESIAN_POINT('',(1.,1.,0.));\n";
+    auto surface = [&](const std::string& grid) {
+        return products(pts + "#60=B_SPLINE_SURFACE_WITH_KNOTS('',1,1," + grid +
+                        ",.UNSPECIFIED.,.F.,.F.,.F.,(2,2),(2,2),(0.,1.),(0.,1.),.UNSPECIFIED.);\n"
+                        "#61=ADVANCED_FACE('',(),#60,.T.);\n");
+    };
+    EXPECT_EQ(check(surface("((#50,#51),(#52,#53))")), "");
+    EXPECT_THAT(check(surface("((#50,#51,#51),(#52,#53))")),
+                HasSubstr("entity #60 (B_SPLINE_SURFACE_WITH_KNOTS) has no complete control_points_list"));
+}
+
 }  // namespace
 }  // namespace cad2sg::detail

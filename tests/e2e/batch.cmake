@@ -14,9 +14,11 @@ if(EXISTS ${CAD2SG_CORPUS_DIR}/step/screw.step)
            COMMAND ${PYTHON3} ${_batch_py} shard $<TARGET_FILE:cad2sg> ${CAD2SG_CORPUS_DIR} ${_batch_out}/shard)
   add_test(NAME batch_inputs
            COMMAND ${PYTHON3} ${_batch_py} inputs $<TARGET_FILE:cad2sg> ${CAD2SG_CORPUS_DIR} ${_batch_out}/inputs)
-  # A real OpenCASCADE crasher (a ragged B-spline control-point grid), no fault injection.
+  # A crash in a reused worker after other files (injected in the read stage), beside the
+  # last real OpenCASCADE crasher found (a ragged B-spline grid), which is now refused.
   add_test(NAME batch_occt_crash
-           COMMAND ${PYTHON3} ${_batch_py} occt_crash $<TARGET_FILE:cad2sg> ${CAD2SG_CORPUS_DIR} ${_batch_out}/occt_crash)
+           COMMAND ${PYTHON3} ${_batch_py} occt_crash $<TARGET_FILE:cad2sg> $<TARGET_FILE:cad2sg_test_hooks>
+                   ${CAD2SG_CORPUS_DIR} ${_batch_out}/occt_crash)
   set_tests_properties(batch_faults batch_resume batch_shard_merge batch_inputs batch_occt_crash
                        PROPERTIES LABELS "e2e;batch" TIMEOUT 300)
   # Starts slurmctld, slurmd and munged itself (as root; exit 77 = skipped where Slurm or

@@ -9,7 +9,7 @@ set(_h_make ${PROJECT_SOURCE_DIR}/tests/scripts/hostile_inputs.py)
 set(_h_check ${PROJECT_SOURCE_DIR}/tests/scripts/hostile_check.py)
 add_test(NAME hostile_make_inputs COMMAND ${PYTHON3} ${_h_make} ${_h_out})
 set_tests_properties(hostile_make_inputs PROPERTIES FIXTURES_SETUP hostile_inputs
-                     LABELS "e2e;hostile")
+                     LABELS "e2e;hostile" ENVIRONMENT "CAD2SG_CORPUS_DIR=${CAD2SG_CORPUS_DIR}")
 
 # name|input (under the output folder)|mode (refuse/accept)|expected text|cad2sg options...
 # (";"-free; options split on spaces)
@@ -32,6 +32,8 @@ set(_h_cases
   "step_dangling_line|step_dangling_line.step|refuse|(LINE) has no pnt"
   "step_dangling_vertex|step_dangling_vertex.step|refuse|(VERTEX_POINT) has no vertex_geometry"
   "step_dangling_vertex_occt|step_dangling_vertex.step|refuse|(VERTEX_POINT) has no vertex_geometry|--step-parser occt"
+  "step_ragged_bspline|step_ragged_bspline.step|refuse|(B_SPLINE_SURFACE_WITH_KNOTS) has no complete control_points_list"
+  "step_ragged_bspline_occt|step_ragged_bspline.step|refuse|(B_SPLINE_SURFACE_WITH_KNOTS) has no complete control_points_list|--step-parser occt"
   "step_parens_100000|step_parens_100000.step|refuse|nested more than 10000 parentheses"
   "step_parens_100000_occt|step_parens_100000.step|refuse|nested more than 10000 parentheses|--step-parser occt"
   "step_parens_100000_info|step_parens_100000.step|refuse|nested more than 10000 parentheses|--cmd info"

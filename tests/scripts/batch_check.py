@@ -5,15 +5,15 @@
   batch_check.py resume  CAD2SG CORPUS OUT_DIR
   batch_check.py shard   CAD2SG CORPUS OUT_DIR
   batch_check.py inputs  CAD2SG CORPUS OUT_DIR
-  batch_check.py occt_crash CAD2SG CORPUS OUT_DIR
+  batch_check.py occt_crash CAD2SG CAD2SG_TEST_HOOKS CORPUS OUT_DIR
 
 `faults` runs the test-hooks build (fault injection through CAD2SG_TEST_FAULT) on good corpus
 files mixed with files that crash, overflow the stack, abort, hang, exhaust memory, are
 unusable or vanish while the batch runs; `resume` kills a batch with SIGKILL halfway and
 reruns it; `shard` converts a batch as three shards and merges them; `inputs` covers
 directories with --include, manifests (lines, CSV, JSONL) and the usage errors;
-`occt_crash` puts a real input that crashes OpenCASCADE 7.6 (no fault injection) among good
-files converted by one reused worker.
+`occt_crash` crashes one reused worker after it converted other files (injected in the read
+stage) beside the ragged B-spline grid that crashed OpenCASCADE 7.6 until the importer refused it.
 """
 import csv
 import hashlib
@@ -399,60 +399,71 @@ def check_inputs(cad2sg, corpus, out):
 
 
 def ragged_bspline(corpus, path):
-    """A real OpenCASCADE 7.6.3 crasher, no fault injection: bug28366_fuselage.stp with the
-    first row of one B_SPLINE_SURFACE_WITH_KNOTS control-point grid made 8 points longer than
-    the others. Every reference stays valid and of the right type (the importer's reference
-    check passes it). RWStepGeom sizes the grid by the first row, the shorter rows leave null
-    points in it, and StepToGeom::MakeBSplineSurface dereferences one: SIGSEGV in
-    StepGeom_CartesianPoint::NbCoordinates (gdb), during the transfer."""
-    text = open(os.path.join(corpus, "step/bug28366_fuselage.stp")).read()
+    """bug28366_fuselage.stp with the first row of one B_SPLINE_SURFACE_WITH_KNOTS control-point
+    grid made 8 points longer than the others: a real OpenCASCADE 7.6.3 crasher (SIGSEGV in
+    StepToGeom::MakeBSplineSurface) until the importer's reference check learnt to refuse it
+    (issue 17; hostile_step_ragged_bspline). Here it is one more bad file of the batch."""
+    text = open(os.path.join(corpus, "step/bug28366_fuselage.stp"), encoding="latin-1").read()
     row = "((#56, #56, #56, #56),"
     if row not in text:
-        fail("bug28366_fuselage.stp changed: the crafted crasher cannot be made")
-    open(path, "w").write(text.replace(row, "((#56, #56, #56, #56" + ", #56" * 8 + "),", 1))
+        fail("bug28366_fuselage.stp changed: the ragged grid cannot be made")
+    open(path, "w", encoding="latin-1").write(text.replace(row, "((#56, #56, #56, #56" + ", #56" * 8 + "),", 1))
 
 
-def check_occt_crash(cad2sg, corpus, out):
+def check_occt_crash(cad2sg, hooks, corpus, out):
+    """A crash inside a reused worker (after it converted other files) costs only that file:
+    the crash is injected by the test-hooks build in the read stage (a null write, as
+    OpenCASCADE's crashes are), on a copy of a good file. No real crasher is left that the
+    importer does not refuse (the last one, the ragged B-spline grid, is now an exit 2: it is
+    in the batch as a refused file)."""
     fresh(out)
     src = fresh(os.path.join(out, "in"))
     dest = os.path.join(out, "glb")
-    # Sorted: three good files, the crasher, three good files; --jobs 1 and the default
-    # --worker-files: one reused worker converts the first three, then crashes.
+    # Sorted: three good files, the crasher, the ragged file, three good files; --jobs 1 and
+    # the default --worker-files: one reused worker converts the first three, then crashes.
     names = []
     for k, g in enumerate(GOOD):
         name = f"{'a' if k < 3 else 'z'}{k}_{os.path.basename(g)}"
         shutil.copy(os.path.join(corpus, g), os.path.join(src, name))
         names.append(name)
-    crasher = os.path.join(src, "m_ragged_bspline.stp")
-    ragged_bspline(corpus, crasher)
-    # It really crashes cad2sg itself (not only a worker).
-    p, secs_alone = run([cad2sg, crasher, "-o", os.path.join(out, "alone.glb")])
-    if p.returncode != -signal.SIGSEGV:
-        fail(f"the crafted input no longer crashes OpenCASCADE alone (exit {p.returncode}: "
-             f"{p.stderr.strip()[-200:]}); if the importer now refuses it, this test needs "
-             f"another real crasher")
+    shutil.copy(os.path.join(corpus, "step/screw.step"), os.path.join(src, "m_crash.step"))
+    ragged = os.path.join(src, "n_ragged_bspline.stp")
+    ragged_bspline(corpus, ragged)
+    p, secs_alone = run([cad2sg, ragged, "-o", os.path.join(out, "alone.glb")])
+    if p.returncode != 2 or "has no complete control_points_list" not in p.stderr:
+        fail(f"the ragged B-spline grid alone: exit {p.returncode}, {p.stderr.strip()[-300:]}")
     if os.path.exists(os.path.join(out, "alone.glb")):
-        fail("the crash alone left an output")
+        fail("the refused file alone left an output")
+    env = dict(os.environ, CAD2SG_TEST_FAULT="segv@read=/m_crash.step")
     summary_path = os.path.join(out, "summary.json")
-    p, secs = run([cad2sg, src, "-o", dest, "--jobs", "1", "--json", summary_path])
+    cmd = [hooks, src, "-o", dest, "--jobs", "1", "--json", summary_path]
+    t0 = time.time()
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    secs = time.time() - t0
     if p.returncode != 6:
         fail(f"expected exit 6, got {p.returncode}: {p.stderr[-400:]}")
     s = json.load(open(summary_path))
     by_name = {os.path.basename(r["input"]): r for r in s["files"]}
-    r = by_name["m_ragged_bspline.stp"]
-    if r["status"] != "crashed" or r.get("signal") != "SIGSEGV" or not r.get("stage"):
+    r = by_name["m_crash.step"]
+    if r["status"] != "crashed" or r.get("signal") != "SIGSEGV" or r.get("stage") != "read":
         fail(f"the crasher is reported as {r}")
-    if "m_ragged_bspline.stp" not in p.stderr or "SIGSEGV" not in p.stderr:
+    if "m_crash.step" not in p.stderr or "SIGSEGV" not in p.stderr:
         fail(f"stderr does not name the crashed file and its signal: {p.stderr[-300:]}")
+    rg = by_name["n_ragged_bspline.stp"]
+    if rg["status"] != "failed" or "control_points_list" not in rg.get("error", ""):
+        fail(f"the ragged grid is reported as {rg}")
     w = s.get("workers", {})
     # First worker (3 files, then the crash), a fresh one that crashes again on the redo, a
     # third for the rest; all forked from the batch process, none exec'd.
     if w.get("files_redone_in_fresh_worker") != 1 or w.get("forked") != 3 or w.get("execd") != 0:
         fail(f"workers {w}: expected 3 forked, the crash redone once in a fresh worker")
-    if s["converted"] != len(GOOD) or s["failed"] != 1:
+    if s["converted"] != len(GOOD) or s["failed"] != 2:
         fail(f"counts {s['counts']}")
-    if os.path.exists(os.path.join(dest, "m_ragged_bspline.glb")) or temporaries(out):
-        fail("the crashed file left output or temporaries")
+    for bad in ("m_crash.glb", "n_ragged_bspline.glb"):
+        if os.path.exists(os.path.join(dest, bad)):
+            fail(f"{bad}: a failed file left output")
+    if temporaries(out):
+        fail("temporaries left behind")
     alone = fresh(os.path.join(out, "alone"))
     for name in names:
         glb = os.path.splitext(name)[0] + ".glb"
@@ -460,27 +471,27 @@ def check_occt_crash(cad2sg, corpus, out):
             fail(f"{name}: {by_name[name]['status']} beside the crash")
         if convert_alone(cad2sg, os.path.join(src, name), os.path.join(alone, glb)) != sha(os.path.join(dest, glb)):
             fail(f"{name}: other bytes than alone (converted beside the crash)")
-    print(f"ok occt_crash: a ragged B-spline grid crashes OpenCASCADE (SIGSEGV alone in "
-          f"{secs_alone:.1f} s; in the batch {r['signal']} in stage {r['stage']}, redone once in a "
-          f"fresh worker), the reused worker's {len(GOOD)} other files byte-identical to alone, "
-          f"exit 6 ({secs:.1f} s)")
+    print(f"ok occt_crash: the ragged B-spline grid refused alone (exit 2, {secs_alone:.1f} s); in the "
+          f"batch a crash in a reused worker ({r['signal']} in stage {r['stage']}) redone once in a "
+          f"fresh worker, the worker's {len(GOOD)} other files byte-identical to alone, exit 6 ({secs:.1f} s)")
     # The exec'd workers (--worker-exec) behave the same; two at once.
     for f in os.listdir(src):
         if f.startswith("z"):
             os.remove(os.path.join(src, f))
     dest2 = os.path.join(out, "glb-exec")
-    p, secs = run([cad2sg, src, "-o", dest2, "--jobs", "2", "--worker-exec", "--json", summary_path])
+    p = subprocess.run([hooks, src, "-o", dest2, "--jobs", "2", "--worker-exec", "--json", summary_path],
+                       env=env, capture_output=True, text=True, timeout=300)
     s = json.load(open(summary_path))
     st = sorted((os.path.basename(r["input"]), r["status"], r.get("signal")) for r in s["files"])
     want = sorted([(n, by_name[n]["status"], None) for n in names if n.startswith("a")] +
-                  [("m_ragged_bspline.stp", "crashed", "SIGSEGV")])
+                  [("m_crash.step", "crashed", "SIGSEGV"), ("n_ragged_bspline.stp", "failed", None)])
     if p.returncode != 6 or st != want or s["workers"]["forked"] != 0:
         fail(f"--worker-exec: exit {p.returncode}, {st}, workers {s['workers']}")
     for n in names[:3]:
         glb = os.path.splitext(n)[0] + ".glb"
         if sha(os.path.join(dest2, glb)) != sha(os.path.join(dest, glb)):
             fail(f"--worker-exec wrote other bytes for {n}")
-    print(f"ok occt_crash --worker-exec: the same statuses and bytes with exec'd workers ({secs:.1f} s)")
+    print("ok occt_crash --worker-exec: the same statuses and bytes with exec'd workers")
 
 
 if __name__ == "__main__":
@@ -494,6 +505,6 @@ if __name__ == "__main__":
     elif mode == "inputs":
         check_inputs(sys.argv[2], sys.argv[3], sys.argv[4])
     elif mode == "occt_crash":
-        check_occt_crash(sys.argv[2], sys.argv[3], sys.argv[4])
+        check_occt_crash(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5])
     else:
         fail("unknown mode " + mode)

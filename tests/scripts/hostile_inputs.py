@@ -359,6 +359,19 @@ def make_obj_cases(out):
           "v 0 0 0\nv 3.1+e2 0 0\nv 0 1 0\nf 1 2 3\n")
 
 
+def step_ragged_bspline():
+    """A real OpenCASCADE 7.6 crasher: bug28366_fuselage.stp (corpus) with the first row of one
+    B_SPLINE_SURFACE_WITH_KNOTS control-point grid 8 points longer than the others; every
+    reference valid. OpenCASCADE sizes the grid by the first row and dereferences the null
+    points of the shorter rows (SIGSEGV in StepToGeom::MakeBSplineSurface)."""
+    corpus = os.environ.get("CAD2SG_CORPUS_DIR", "")
+    text = open(os.path.join(corpus, "step", "bug28366_fuselage.stp"), encoding="latin-1").read()
+    row = "((#56, #56, #56, #56),"
+    if row not in text:
+        raise SystemExit("bug28366_fuselage.stp changed: the ragged grid cannot be made")
+    return text.replace(row, "((#56, #56, #56, #56" + ", #56" * 8 + "),", 1)
+
+
 STEP_CASES = {
     "step_box": step_box,
     "step_cycle_no_root": lambda: step_cycle(False),
@@ -375,6 +388,7 @@ STEP_CASES = {
     "step_chain_6000": lambda: step_chain(6000),
     "step_chain_10000": lambda: step_chain(10000),
     "step_chain_10001": lambda: step_chain(10001),
+    "step_ragged_bspline": step_ragged_bspline,
 }
 # Not made by default (the bench script bench/hostile_memory.sh makes them).
 BIG_CASES = {
