@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "cad2sg/graph/animation.h"
 #include "cad2sg/graph/progress.h"
 #include "cad2sg/graph/scene.h"
 
@@ -108,6 +109,9 @@ struct ImportReport {
     double deviation_rms = 0.0;
     int64_t deviation_samples = 0;
 
+    /// The node animation the file carries (glTF: the node TRS channels of its first
+    /// animation), node ids of the returned Scene; empty if none.
+    Animation animation;
     void warn(std::string line) { warnings.push_back(std::move(line)); }
 };
 
