@@ -19,7 +19,7 @@
 //   restart), so a run stays one primitive and one accessor.
 //
 // The parts, one file each: this file builds the model (nodes, meshes and their variants,
-// materials, MSFT_lod) and serialises it; gltf_index_runs.h cuts the index runs and strips,
+// materials, MSFT_lod) and serialises it; gltf_animation.h writes GltfWriteOptions::animation; gltf_index_runs.h cuts the index runs and strips,
 // gltf_quantize.h quantizes vertices (KHR_mesh_quantization), gltf_draco.h encodes with
 // Draco (KHR_draco_mesh_compression); gltf_buffers.h holds the buffer views and accessors.
 #include "cad2sg/converters/gltf_writer.h"
@@ -41,6 +41,7 @@
 #include "cad2sg/graph/atomic_file.h"
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/graph/parallel.h"
+#include "gltf_animation.h"
 #include "gltf_buffers.h"
 #include "gltf_draco.h"
 #include "gltf_index_runs.h"
@@ -168,6 +169,7 @@ class ModelBuilder {
             if (quantized() && !set_quantized_transform(g, i, dequant_of_node(i))) ++non_trs;
         }
         add_lod_nodes();
+        if (opt_.animation) add_node_animation(*opt_.animation);
         if (non_trs)
             spdlog::warn("glTF: {} node transform(s) with shear written as matrices", non_trs);
         if (repaired_normals_)
@@ -253,6 +255,8 @@ class ModelBuilder {
                 lod.name = scene_.name[i] + "_lod" + std::to_string(k + 1);
                 model_.nodes.push_back(std::move(lod));
                 ids.emplace_back(static_cast<int>(model_.nodes.size() - 1));
+                lod_copies_.resize(n);
+                lod_copies_[i].push_back(static_cast<int>(model_.nodes.size() - 1));
             }
             if (ids.empty()) continue;
             tinygltf::Value::Object ext;
@@ -261,6 +265,23 @@ class ModelBuilder {
             any = true;
         }
         if (any) model_.extensionsUsed.push_back(kLodExt);
+    }
+
+    /// GltfWriteOptions::animation as glTF animation 0 (gltf_animation.h). Node ids need no
+    /// mapping: glTF node i is Scene node i; the MSFT_lod copies of a node follow it.
+    void add_node_animation(const Animation& anim) {
+        if (const auto problems = anim.validate(scene_); !problems.empty())
+            throw OutputError("animation: " + problems.front());
+        AnimationTargets t;
+        t.root_pre = to_gltf_up(scene_);
+        t.copies = lod_copies_;
+        if (quantized())
+            t.rewritten = [this](uint32_t i) {
+                const int32_t p = scene_.parent[i];
+                return dequant_of_node(i) != glm::dmat4(1.0) ||
+                       (p >= 0 && dequant_of_node(size_t(p)) != glm::dmat4(1.0));
+            };
+        add_animation(model_, buffer_, scene_, anim, t);
     }
 
     /// glTF's own default material is metallic 1 (renders CAD dark): use a CAD grey instead.
@@ -482,6 +503,7 @@ class ModelBuilder {
     double quant_max_ = 0.0, quant_max_normal_deg_ = 0.0;
     size_t triangles_written_ = 0, indices_written_ = 0;  ///< without Draco
     std::map<std::pair<size_t, int32_t>, int> variants_;
+    std::vector<std::vector<int>> lod_copies_;  ///< per Scene node: its MSFT_lod glTF nodes
     int default_material_ = -1;
     size_t repaired_normals_ = 0;
     double draco_max_ = 0.0;

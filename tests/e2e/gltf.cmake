@@ -18,12 +18,12 @@ endfunction()
 # material override, 32-bit indices), written by converters_tests.
 if(TARGET converters_tests)
   add_test(NAME gltf_samples_write
-           COMMAND converters_tests --gtest_filter=GltfSamples.WriteForValidator)
+           COMMAND converters_tests --gtest_filter=GltfSamples.WriteForValidator:GltfAnimationSamples.WriteForValidator)
   set_tests_properties(gltf_samples_write PROPERTIES
     ENVIRONMENT "CAD2SG_GLTF_SAMPLE_DIR=${_gltf_out}/samples"
     FIXTURES_SETUP gltf_samples LABELS "e2e;gltf")
   foreach(f assembly assembly_draco assembly_quant assembly_strips assembly_quant_strips far far_draco
-          far_quant)
+          far_quant animated)
     foreach(ext glb gltf)
       cad2sg_gltf_validate(gltf_validate_sample_${f}_${ext} ${_gltf_out}/samples/${f}.${ext} gltf_samples)
     endforeach()

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <string>
 
+#include "cad2sg/graph/animation.h"
 #include "cad2sg/graph/scene.h"
 
 namespace cad2sg {
@@ -24,6 +25,11 @@ struct GltfWriteOptions {
     /// `draco`, which codes the connectivity itself.
     bool strips = false;
     std::string generator = "cad2sg";
+    /// A node animation of the scene (node ids are Scene ids), written as glTF animation 0:
+    /// node TRS channels, LINEAR or STEP as its keys say, times in seconds, keys as floats
+    /// (the spec's sampler types). Not owned; null = none. Throws OutputError where glTF
+    /// cannot carry it (an animated node with shear, or with a quantized mesh).
+    const Animation* animation = nullptr;
 };
 
 struct GltfWriteReport {
