@@ -14,6 +14,8 @@ PACKAGES=(
   libtinyobjloader-dev libfast-float-dev
   # rendering: GL loader, EGL + Mesa llvmpipe for headless, GLFW for windows
   libglfw3-dev libglm-dev libepoxy-dev libegl-dev libgl1-mesa-dri libgl-dev
+  # the Dear ImGui panel of `cad2sg view` (optional at build time)
+  libimgui-dev
   xvfb xauth
   # CLI and utilities
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
