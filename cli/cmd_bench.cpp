@@ -20,13 +20,33 @@
 
 namespace cad2sg::cli {
 
-Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd) {
+Scene load_render_scene(const std::string& file, ImportOptions& opt, CLI::App& cmd, Animation* file_animation) {
     if (file.starts_with("synthetic:")) return render::make_synthetic_scene(file.substr(10));
     finish_import_options(opt, cmd);
     ImportReport rep;
     Scene s = import_file(file, opt, rep);
     log_import_warnings(rep);
+    if (file_animation) *file_animation = std::move(rep.animation);
     return s;
+}
+
+std::optional<Animation> choose_animation(const std::string& file, const std::string& explicit_file,
+                                          bool no_animation, Animation&& file_animation, const Scene& s,
+                                          std::string& source) {
+    source.clear();
+    if (!explicit_file.empty()) {
+        source = explicit_file;
+        return load_animation_json(explicit_file, s);
+    }
+    if (no_animation || file.starts_with("synthetic:")) return std::nullopt;
+    if (!file_animation.empty()) {
+        source = file + " (its own animation)";
+        return std::move(file_animation);
+    }
+    const auto sibling = sibling_animation_file(file);
+    if (sibling.empty()) return std::nullopt;
+    source = sibling.string();
+    return load_animation_json(sibling, s);
 }
 
 void parse_size(const std::string& s, int& w, int& h) {
@@ -124,7 +144,8 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
     }
 
     if (a.up != "auto") (void)parse_up(a.up);  // reject a bad value before the import
-    Scene s = load_render_scene(a.file, a.opt, cmd);
+    Animation file_anim;
+    Scene s = load_render_scene(a.file, a.opt, cmd, &file_anim);
     const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];
     const render::CameraPath path =
         render::CameraPath::from_spec(a.path, bounds, resolve_up(a.up, s));
@@ -132,13 +153,12 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
         nlohmann::json pj = nlohmann::json::parse(path.to_json());
         write_json(a.save_path, pj);
     }
-    // A moving scene: an explicit --animation, else the samples' side file beside the input.
-    std::optional<Animation> anim;
-    std::string anim_file = a.animation;
-    if (anim_file.empty() && !a.no_animation && !a.file.starts_with("synthetic:"))
-        anim_file = sibling_animation_file(a.file).string();
-    if (!anim_file.empty()) {
-        anim = load_animation_json(anim_file, s);
+    // A moving scene: an explicit --animation, else the file's own (a glb's), else the samples'
+    // side file beside the input.
+    std::string anim_file;
+    const std::optional<Animation> anim =
+        choose_animation(a.file, a.animation, a.no_animation, std::move(file_anim), s, anim_file);
+    if (anim) {
         if (a.json_out != "-")
             spdlog::info("playing {} ({} tracks, {:.2f} s loop{})", anim_file, anim->tracks.size(), anim->period(),
                          a.animation.empty() ? "; --no-animation for the static scene" : "");
@@ -328,9 +348,9 @@ const bool registered = register_command(
         cmd.add_flag("--per-frame", a->per_frame, "Print one table row per frame");
         cmd.add_option("--save-path", a->save_path, "Write the camera path's keyframes as JSON");
         cmd.add_option("--animation", a->animation,
-                       "Play a node animation (.anim.json as `samples f1anim` writes); default: FILE's "
-                       "sibling <stem>.anim.json when it exists");
-        cmd.add_flag("--no-animation", a->no_animation, "Render the static scene even if an animation is beside it");
+                       "Play a node animation (.anim.json as `samples f1anim` writes); default: FILE's own "
+                       "(a glb's first animation), else its sibling <stem>.anim.json when it exists");
+        cmd.add_flag("--no-animation", a->no_animation, "Render the static scene even if the file has an animation or one is beside it");
         cmd.add_option("--animation-fps", a->animation_fps,
                        "Animation frames per second: path frame i shows time i / fps (default: the animation's)")
             ->check(CLI::Range(0.001, 1000.0));

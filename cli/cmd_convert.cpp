@@ -7,12 +7,14 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include "cad2sg/converters/gltf_writer.h"
 #include "cad2sg/converters/mesh_ops.h"
 #include "cad2sg/converters/restructure.h"
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/importers/animation_json.h"
 #include "cad2sg/importers/importer.h"
 #include "command.h"
 
@@ -30,6 +32,8 @@ struct ConvertArgs {
     std::vector<double> lods;
     bool check = false;
     std::string json;
+    std::string animation;  // --animation FILE
+    bool no_animation = false;
     ImportOptions opt;
     GltfWriteOptions gltf;
 };
@@ -93,6 +97,34 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
     ImportReport rep;
     Scene s = import_file(a.in, a.opt, rep);
     log_import_warnings(rep);
+    // The node animation to write: --animation, else the input's own (a glb's), else the
+    // samples' <stem>.anim.json beside it. Its node ids are the imported Scene's, which only
+    // the `original` structure keeps.
+    std::optional<Animation> anim;
+    std::string anim_source;
+    if (!a.animation.empty()) {
+        anim = load_animation_json(a.animation, s);
+        anim_source = a.animation;
+    } else if (!a.no_animation && !rep.animation.empty()) {
+        anim = std::move(rep.animation);
+        anim_source = a.in + " (its own animation)";
+    } else if (!a.no_animation) {
+        if (const auto sib = sibling_animation_file(a.in); !sib.empty()) {
+            anim = load_animation_json(sib, s);
+            anim_source = sib.string();
+        }
+    }
+    if (anim && anim->empty()) anim.reset();
+    if (anim) {
+        for (const Structure& st : structures)
+            if (st.kind != StructureKind::Original)
+                throw UsageError(fmt::format("{}: an animation ({}) moves nodes of the original graph; write it with "
+                                             "--structure original, or drop it with --no-animation",
+                                             to_string(st), anim_source));
+        a.gltf.animation = &*anim;
+        fmt::print(human, "animation: {} tracks, {:.2f} s loop, from {}\n", anim->tracks.size(), anim->period(),
+                   anim_source);
+    }
     const SceneStats before = compute_stats(s);
     if (before.parts == 0 || before.triangles == 0)
         throw InputError(a.in, "no geometry to write (0 triangulated parts)");
@@ -104,6 +136,7 @@ int run_convert(ConvertArgs& a, CLI::App& cmd) {
     j["input"] = a.in;
     j["import"] = import_report_json(rep);
     j["input_stats"] = stats_json(before);
+    if (anim) j["animation"] = {{"source", anim_source}, {"tracks", anim->tracks.size()}, {"loop_s", anim->period()}};
 
     if (weld) {
         // With --normals the normals are rebuilt anyway: weld positions only.
@@ -249,6 +282,10 @@ const bool registered = register_command(
         add_draco_options(cmd, a->gltf,
                           "Compress meshes with KHR_draco_mesh_compression; prints the position error it causes");
         cmd.add_option("--json", a->json, "Write the report as JSON to this file ('-' for stdout)");
+        cmd.add_option("--animation", a->animation,
+                       "Write this node animation (.anim.json as `samples f1anim` writes) as a glTF animation; "
+                       "default: IN's own (a glb's) or its sibling <stem>.anim.json when it exists");
+        cmd.add_flag("--no-animation", a->no_animation, "Write no animation even if IN has one or one is beside it");
         add_import_options(cmd, a->opt);
         return [a, &cmd] {
             // `--weld` without a value leaves the default string.

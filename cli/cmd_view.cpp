@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <optional>
+
 #include "cad2sg/importers/importer.h"
 #include "cad2sg/render/errors.h"
 #include "cad2sg/render/frame_runner.h"
@@ -21,6 +23,8 @@ struct ViewArgs {
     std::string up = "auto";
     int frames = 0;  // 0 = not given: until the window closes
     int contribution = 4;
+    std::string animation;
+    bool no_animation = false;
     ImportOptions opt;
 };
 
@@ -35,27 +39,44 @@ int run_view(ViewArgs& a, CLI::App& cmd) {
     vo.cull = a.cull;
     if (a.up != "auto") (void)parse_up(a.up);  // reject a bad value before the import
     vo.contribution_pixels = std::max(1, a.contribution);
-    Scene s = load_render_scene(a.file, a.opt, cmd);
+    Animation file_anim;
+    Scene s = load_render_scene(a.file, a.opt, cmd, &file_anim);
     vo.up = resolve_up(a.up, s);
+    // What bench plays: --animation, else the file's own (a glb's), else a sibling .anim.json.
+    std::string anim_source;
+    const std::optional<Animation> anim =
+        choose_animation(a.file, a.animation, a.no_animation, std::move(file_anim), s, anim_source);
+    if (anim) {
+        vo.animation = &*anim;
+        spdlog::info("playing {} ({} tracks, {:.2f} s loop; space pauses)", anim_source, anim->tracks.size(),
+                     anim->period());
+    }
     const render::FrameStats st = render::run_viewer(s, vo);  // RenderError: main, exit 4
     if (vo.frames > 0)
-        fmt::print("view: {} frames, last {:.2f} ms, {} parts, {} triangles, {} draw calls\n", st.frame + 1,
-                   st.wall_ms, st.parts_drawn, st.triangles, st.draw_calls);
+        fmt::print("view: {} frames, last {:.2f} ms, {} parts, {} triangles, {} draw calls, {} nodes updated\n",
+                   st.frame + 1, st.wall_ms, st.parts_drawn, st.triangles, st.draw_calls, st.nodes_updated);
     return 0;
 }
 
 const bool registered = register_command(
-    "view", "Open a scene in a window: orbit/pan/zoom, keys V/B/C/O/F toggle the culling stages",
+    "view", "Open a scene in a window: orbit/pan/zoom, keys V/B/C/O/T/F toggle the culling stages, space "
+            "pauses the animation; a panel shows the frame time and counters",
     [](CLI::App& cmd) -> std::function<int()> {
         auto a = std::make_shared<ViewArgs>();
         cmd.add_option("FILE", a->file, "Scene file or synthetic:parts[:N]|city[:N]|tree[:N]")->required();
         cmd.add_option("--size", a->size, "Window size WxH")->capture_default_str();
-        cmd.add_option("--cull", a->cull, "Initial configuration; keys V/B/C/O/F toggle. " + render::cull_spec_help())
+        cmd.add_option("--cull", a->cull,
+                       "Initial configuration; keys V/B/C/O/T/F and the panel toggle its stages. " +
+                           render::cull_spec_help())
             ->capture_default_str();
         cmd.add_option("--contribution-pixels", a->contribution, "Contribution culling threshold")
             ->capture_default_str();
         cmd.add_option("--up", a->up, "Up axis: auto (the file's: z for STEP/IGES, y for OBJ/glTF), x, y, z (signed)")->capture_default_str();
-        cmd.add_option("--frames", a->frames, "Exit after N frames, orbiting once (tests)");
+        cmd.add_option("--frames", a->frames, "Exit after N frames, orbiting once; frame i shows animation time i / fps (tests)");
+        cmd.add_option("--animation", a->animation,
+                       "Play a node animation (.anim.json as `samples f1anim` writes); default: FILE's own (a glb's "
+                       "first animation), else its sibling <stem>.anim.json when it exists");
+        cmd.add_flag("--no-animation", a->no_animation, "Show the static scene even if the file has an animation");
         add_import_options(cmd, a->opt);
         return [a, &cmd] { return run_view(*a, cmd); };
     });
