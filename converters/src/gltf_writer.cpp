@@ -19,9 +19,10 @@
 //   restart), so a run stays one primitive and one accessor.
 //
 // The parts, one file each: this file builds the model (nodes, meshes and their variants,
-// materials, MSFT_lod) and serialises it; gltf_animation.h writes GltfWriteOptions::animation; gltf_index_runs.h cuts the index runs and strips,
-// gltf_quantize.h quantizes vertices (KHR_mesh_quantization), gltf_draco.h encodes with
-// Draco (KHR_draco_mesh_compression); gltf_buffers.h holds the buffer views and accessors.
+// materials, MSFT_lod) and serialises it; gltf_animation.h writes GltfWriteOptions::animation;
+// gltf_index_runs.h cuts the index runs and strips, gltf_quantize.h quantizes vertices
+// (KHR_mesh_quantization), gltf_draco.h encodes with Draco (KHR_draco_mesh_compression);
+// gltf_buffers.h holds the buffer views and accessors.
 #include "cad2sg/converters/gltf_writer.h"
 
 #include <spdlog/spdlog.h>

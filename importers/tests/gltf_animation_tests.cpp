@@ -151,7 +151,8 @@ TEST(GltfAnimation, NodeTrsChannelsBecomeTracksWithSceneNodeIds) {
 TEST(GltfAnimation, AppliedChannelsMoveTheNodes) {
     Imported r = import(anim_doc(), anim_bin(), "apply.glb");
     DirtyPathUpdater up(r.scene);
-    r.report.animation.apply(0.75, up);  // a halfway from (6,0,0) to (7,1,0); b steps to its 2nd key
+    r.report.animation.apply(0.75,
+                             up);  // a halfway from (6,0,0) to (7,1,0); b steps to its 2nd key
     (void)up.update();
     EXPECT_NEAR(r.scene.world[1][3].x, 6.5, 1e-6);
     EXPECT_NEAR(r.scene.world[1][3].y, 0.5, 1e-6);
@@ -179,10 +180,12 @@ TEST(GltfAnimation, KeyCountsPastTheBytesAreInputErrors) {
 }
 
 TEST(GltfAnimation, NonFiniteOrUnorderedKeyTimesAreRefused) {
-    const std::string nan = import_error(anim_doc(), anim_bin(std::numeric_limits<float>::quiet_NaN()), "nan.glb");
+    const std::string nan =
+        import_error(anim_doc(), anim_bin(std::numeric_limits<float>::quiet_NaN()), "nan.glb");
     EXPECT_THAT(nan, HasSubstr("nan.glb"));
     EXPECT_THAT(nan, HasSubstr("not finite"));
-    const std::string inf = import_error(anim_doc(), anim_bin(std::numeric_limits<float>::infinity()), "inf.glb");
+    const std::string inf =
+        import_error(anim_doc(), anim_bin(std::numeric_limits<float>::infinity()), "inf.glb");
     EXPECT_THAT(inf, HasSubstr("not finite"));
     const std::string back = import_error(anim_doc(), anim_bin(2.0f), "order.glb");
     EXPECT_THAT(back, HasSubstr("not increasing"));
@@ -212,7 +215,8 @@ TEST(GltfAnimation, CubicSplineAndMorphWeightsAreWarnedAboutAndIgnored) {
 TEST(GltfAnimation, BadReferencesAreInputErrors) {
     json doc = anim_doc();
     doc["animations"][0]["channels"][0]["sampler"] = 7;
-    EXPECT_THAT(import_error(doc, anim_bin(), "sampler.glb"), HasSubstr("sampler 7, which does not exist"));
+    EXPECT_THAT(import_error(doc, anim_bin(), "sampler.glb"),
+                HasSubstr("sampler 7, which does not exist"));
     doc = anim_doc();
     doc["animations"][0]["channels"][0]["target"]["node"] = 9;
     EXPECT_THAT(import_error(doc, anim_bin(), "node.glb"), HasSubstr("nodes[9]"));
@@ -238,4 +242,17 @@ TEST(GltfAnimation, SampledTimesFromCad2sgExtrasAreRestoredExactly) {
     EXPECT_EQ(a.tracks[0].translation_keys.times[2], 2.0 / 3.0);
     EXPECT_EQ(a.fps, 3.0);
     EXPECT_EQ(a.period(), 1.0);
+}
+
+TEST(GltfAnimation, ASecondChannelOnTheSamePathIsWarnedAboutAndIgnored) {
+    json doc = anim_doc();
+    doc["animations"][0]["channels"].push_back(
+        {{"sampler", 0}, {"target", {{"node", 1}, {"path", "translation"}}}});
+    doc["animations"].push_back(doc["animations"][0]);  // a second animation: not played
+    const Imported r = import(doc, anim_bin(), "twice.glb");
+    EXPECT_EQ(r.report.animation.tracks.size(), 2u);
+    std::string all;
+    for (const auto& w : r.report.warnings) all += w + "\n";
+    EXPECT_THAT(all, HasSubstr("a second translation channel for nodes[1] ignored"));
+    EXPECT_THAT(all, HasSubstr("1 animation(s) after the first ignored"));
 }
