@@ -141,8 +141,9 @@ TEST(StepReferenceCheck, RaggedBSplineControlGridIsRefused) {
                         "#61=ADVANCED_FACE('',(),#60,.T.);\n");
     };
     EXPECT_EQ(check(surface("((#50,#51),(#52,#53))")), "");
-    EXPECT_THAT(check(surface("((#50,#51,#51),(#52,#53))")),
-                HasSubstr("entity #60 (B_SPLINE_SURFACE_WITH_KNOTS) has no complete control_points_list"));
+    EXPECT_THAT(
+        check(surface("((#50,#51,#51),(#52,#53))")),
+        HasSubstr("entity #60 (B_SPLINE_SURFACE_WITH_KNOTS) has no complete control_points_list"));
 }
 
 }  // namespace

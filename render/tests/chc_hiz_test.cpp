@@ -131,6 +131,10 @@ TEST(DepthConvention, ComparisonAndReductionFlipWithReverseZ) {
     EXPECT_TRUE(rev.hidden(0.2, 0.5f));
     EXPECT_FALSE(rev.hidden(0.5, 0.5f));
     EXPECT_FALSE(usual.hidden(0.5 + DepthConvention::kMargin / 2, 0.5f));
+    // Reverse-Z: far depths are tiny (near / z); the margin is relative, so a part behind a
+    // far wall is still hidden, and one within the float error of the wall is not.
+    EXPECT_TRUE(rev.hidden(0.5e-7, 1e-7f));
+    EXPECT_FALSE(rev.hidden(1e-7 * (1.0 - DepthConvention::kRelativeMargin / 2), 1e-7f));
     // Box depths come from the CPU's classic clip matrix (-1 = near); with reverse-Z the GL's
     // window depth of the same point is 1 minus the classic one (same near and far planes).
     EXPECT_DOUBLE_EQ(usual.window_depth(-1.0), 0.0);

@@ -30,9 +30,18 @@ void chc_multiquery_sizes(std::span<const double> p, std::vector<uint32_t>& size
 /// Taken from SceneRenderer::depth_reversed().
 struct DepthConvention {
     bool reversed = false;
-    /// Margin of a "hidden" verdict in window depth (16 units of a 24-bit depth buffer): covers
-    /// the depth buffer's rounding and the GL's float arithmetic, beyond the query box's inflation.
+    /// Margin of a "hidden" verdict with the usual convention, in window depth (16 units of a
+    /// 24-bit depth buffer): covers the depth buffer's rounding and the GL's float arithmetic,
+    /// beyond the query box's inflation.
     static constexpr double kMargin = 1.0 / double(1 << 20);
+    /// With reverse-Z the float depth of a point at view distance z is about near / z: far
+    /// parts have depths far below kMargin (1e-6 at z = 1e6 near), so an absolute margin would
+    /// never call them hidden. Float depth keeps a relative precision of 2^-23 at every
+    /// distance and the GL computes it with a relative error of the same order (camera.cpp,
+    /// fit_far), so the margin there is relative: 2^-16 of the drawn depth (512 ulps). It also
+    /// covers window_depth's 1 - classic in double (relative error <= 2^-52 / depth, under
+    /// 1e-7 for the smallest depth the clip range allows, near >= far * 1e-9).
+    static constexpr double kRelativeMargin = 1.0 / double(1 << 16);
     /// The cleared (farthest) depth.
     [[nodiscard]] float farthest() const { return reversed ? 0.0f : 1.0f; }
     /// The farther of two depths (the pyramid's reduction).
@@ -48,9 +57,11 @@ struct DepthConvention {
         return reversed ? 1.0 - classic : classic;
     }
     /// True when geometry whose nearest window depth is `box_nearest` lies behind everything
-    /// drawn over an area whose farthest drawn depth is `area_farthest` (strictly, by kMargin).
+    /// drawn over an area whose farthest drawn depth is `area_farthest` (strictly, by kMargin or,
+    /// reversed, kRelativeMargin).
     [[nodiscard]] bool hidden(double box_nearest, float area_farthest) const {
-        return reversed ? box_nearest < double(area_farthest) - kMargin : box_nearest > double(area_farthest) + kMargin;
+        return reversed ? box_nearest < double(area_farthest) * (1.0 - kRelativeMargin)
+                        : box_nearest > double(area_farthest) + kMargin;
     }
 };
 
