@@ -6,7 +6,8 @@
 # Usage: bench/occlusion_tables.sh CAD2SG_BINARY OUTDIR [FRAMES] [TABLES] [WARMUP]
 #   TABLES: a subset of "t41 t52 t62 tchc tfree" (default t41 t52 t62). tchc: picker and bigcity,
 #   odt / oq:0 / vfc / oracle against chc++ and hiz; tfree: bigcity seen from straight above
-#   (little occluded: the oracle finds 43 % of the parts visible), odt / chc++ / hiz against vfc. Samples are generated at --scale 1 into
+#   (little occluded: the oracle finds 43 % of the parts visible) and synthetic:parts:60 (nothing
+#   occluded), odt / chc++ / hiz / auto against vfc. Samples are generated at --scale 1 into
 #   OUTDIR and converted to .glb once (the STEP import would dominate every run).
 #   WARMUP: bench --warmup (default auto).
 set -euo pipefail
@@ -46,7 +47,7 @@ for t in $TABLES; do
       for s in picker bigcity; do
         gen $s
         p=orbit; [ $s = bigcity ] && p=walk
-        run tchc_$s $s.glb $p 800x600 vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,oq vfc vfc,oracle
+        run tchc_$s $s.glb $p 800x600 vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,auto vfc,oq vfc vfc,oracle
       done ;;
     tfree)  # little occluded: bigcity from straight above (a keyframe path over its box)
       gen bigcity
@@ -61,6 +62,8 @@ keys = [{"eye": [c[0] + dx, h, c[2] + dz], "target": [c[0] + dx, lo[1], c[2] + d
         for dx, dz in [(-0.1 * h, 0), (0.1 * h, 0.05 * h), (0, -0.1 * h)]]
 print(json.dumps(keys))
 PY
-      run tfree_bigcity bigcity.glb top.json 800x600 vfc vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,oracle ;;
+      run tfree_bigcity bigcity.glb top.json 800x600 vfc vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,auto vfc,oracle
+      # nothing occluded: a flat field of parts seen from above (synthetic, no file)
+      run tfree_parts synthetic:parts:60 orbit 800x600 vfc vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,auto vfc,oracle ;;
   esac
 done

@@ -32,6 +32,7 @@
 #include "cad2sg/render/bench.h"
 #include "cad2sg/render/cull.h"
 #include "cad2sg/render/errors.h"
+#include "cad2sg/render/frame_runner.h"
 #include "cad2sg/render/synthetic_scenes.h"
 #ifdef CAD2SG_HAVE_SAMPLES
 #include "cad2sg/samples/samples.h"
@@ -122,11 +123,11 @@ json common_signature(const CommonArgs& a) {
 
 /// A culling spec the build does not know is a usage error (exit 64) before any work.
 void check_culls(const std::vector<std::string>& culls) {
-    for (const auto& c : culls) (void)render::make_pipeline(c);
+    for (const auto& c : culls) render::validate_cull_spec(c);
 }
 bool cull_known(const std::string& spec) {
     try {
-        (void)render::make_pipeline(spec);
+        render::validate_cull_spec(spec);
         return true;
     } catch (const UsageError&) {
         return false;
@@ -686,13 +687,13 @@ int run_culling(CullingArgs& a) {
     }
     check_culls(a.culls);
     // The conservative reference for "parts culled beyond": vfc if measured, else the first
-    // conservative mode. (The exact visible-set oracle replaces it once it exists.)
+    // conservative mode. (Not the oracle: it draws only the visible set, so "culled beyond" it
+    // would count the hidden parts every other mode draws; its wasted/missed counts are bench's.)
     std::string ref;
-    if (cull_known("oracle")) ref = "oracle";
     for (const auto& cu : a.culls)
         if (ref.empty() && cu == "vfc") ref = cu;
     for (const auto& cu : a.culls)
-        if (ref.empty() && render::make_pipeline(cu).conservative()) ref = cu;
+        if (ref.empty() && render::cull_spec_conservative(cu)) ref = cu;
     if (ref.empty()) throw UsageError("study culling needs at least one conservative mode (e.g. --cull vfc)");
     if (std::find(a.culls.begin(), a.culls.end(), ref) == a.culls.end()) a.culls.push_back(ref);
     if (a.scenes.empty())

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <utility>
 
+#include "cad2sg/graph/finite.h"
+
 namespace cad2sg {
 
 const char* to_string(NodeKind k) {
@@ -106,20 +108,6 @@ std::vector<uint32_t> Scene::children(uint32_t i) const {
     return out;
 }
 
-namespace {
-bool finite(const glm::dmat4& m) {
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r)
-            if (!std::isfinite(m[c][r])) return false;
-    return true;
-}
-bool finite(const Aabb& b) {
-    if (b.empty()) return true;
-    for (int a = 0; a < 3; ++a)
-        if (!std::isfinite(b.min[a]) || !std::isfinite(b.max[a])) return false;
-    return true;
-}
-}  // namespace
 
 std::vector<std::string> Scene::validate(size_t max_problems) const {
     std::vector<std::string> out;
@@ -159,8 +147,8 @@ std::vector<std::string> Scene::validate(size_t max_problems) const {
         if (material_override[i] < -1 ||
             material_override[i] >= static_cast<int32_t>(materials.size()))
             fail(fmt::format("node {}: material override {} out of range", i, material_override[i]));
-        if (!finite(local[i]) || !finite(world[i])) fail(fmt::format("node {}: NaN/inf transform", i));
-        if (!finite(local_bounds[i]) || !finite(world_bounds[i]))
+        if (!all_finite(local[i]) || !all_finite(world[i])) fail(fmt::format("node {}: NaN/inf transform", i));
+        if (!all_finite(local_bounds[i]) || !all_finite(world_bounds[i]))
             fail(fmt::format("node {}: NaN/inf bounds", i));
     }
     if (!mesh_lods.empty() && mesh_lods.size() != meshes.size())
@@ -184,7 +172,7 @@ std::vector<std::string> Scene::validate(size_t max_problems) const {
             }
         }
         for (const auto& p : me.positions) {
-            if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+            if (!all_finite(p)) {
                 fail(fmt::format("mesh {}: NaN/inf position", m));
                 break;
             }

@@ -7,25 +7,12 @@
 #include <fstream>
 
 #include "cad2sg/graph/errors.h"
+#include "cad2sg/graph/finite.h"
 #include "registry.h"
 
 namespace cad2sg {
 
 namespace {
-
-bool finite(const glm::dmat4& m) {
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r)
-            if (!std::isfinite(m[c][r])) return false;
-    return true;
-}
-
-bool finite(const Aabb& b) {
-    if (b.empty()) return true;
-    for (int a = 0; a < 3; ++a)
-        if (!std::isfinite(b.min[a]) || !std::isfinite(b.max[a])) return false;
-    return true;
-}
 
 std::string node_label(const Scene& s, size_t i) {
     std::string out = "node " + std::to_string(i);
@@ -45,7 +32,7 @@ void reject_non_finite(const Scene& s, const std::string& file) {
         const Mesh& me = s.meshes[m];
         bool ok = true;
         for (const auto& p : me.positions)
-            if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+            if (!all_finite(p)) {
                 ok = false;
                 break;
             }
@@ -58,9 +45,9 @@ void reject_non_finite(const Scene& s, const std::string& file) {
                          "mesh " + std::to_string(m) + ": vertex with NaN or infinite coordinates");
     }
     for (size_t i = 0; i < s.node_count(); ++i) {
-        if (!finite(s.local[i]))
+        if (!all_finite(s.local[i]))
             throw InputError(file, node_label(s, i) + ": transform holds NaN or infinite values");
-        if (!finite(s.world[i]))
+        if (!all_finite(s.world[i]))
             throw InputError(file, node_label(s, i) +
                                        ": world transform overflows (NaN or infinite values "
                                        "after composing its ancestors' transforms)");
@@ -68,7 +55,7 @@ void reject_non_finite(const Scene& s, const std::string& file) {
     // Boxes: a bad box spreads to every ancestor's; reverse pre-order names the node it
     // starts at (a descendant comes after its ancestors).
     for (size_t i = s.node_count(); i-- > 0;)
-        if (!finite(s.local_bounds[i]) || !finite(s.world_bounds[i]))
+        if (!all_finite(s.local_bounds[i]) || !all_finite(s.world_bounds[i]))
             throw InputError(file,
                              node_label(s, i) + ": bounding box holds NaN or infinite values");
 }

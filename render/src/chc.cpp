@@ -31,6 +31,7 @@
 #include "cad2sg/render/chc.h"
 #include "cad2sg/render/frame_runner.h"
 #include "cad2sg/render/temporal_coherence.h"
+#include "front_to_back.h"
 #include "occlusion_techniques.h"
 
 namespace cad2sg::render {
@@ -77,21 +78,17 @@ public:
         if (s.node_count() == 0) return;
         if (vis_stamp_.size() != s.node_count()) prepare(s);
         cur_ = ++run_;
-        heap_.clear();
+        f2b_.clear();
         iq_.clear();
         queue_.clear();
         groups_.clear();
         qhead_ = 0;
-        Entry root;
-        root.node = 0;
-        root.dist = fr.nearest_distance(0);
-        fr.root_states(root.state);
-        push(root);
+        f2b_.push(TraversalEntry::root(fr));
         for (;;) {
             // Results that are ready; wait for one only when nothing else is left.
             bool polled = false;
             while (qhead_ < queue_.size()) {
-                const bool idle = heap_.empty() && iq_.empty();
+                const bool idle = f2b_.empty() && iq_.empty();
                 if (!idle && !polled) {
                     // Polling is not free: on llvmpipe an unfinished query's availability check
                     // flushes the GL's command stream (llvmpipe_get_query_result), which cuts
@@ -104,10 +101,8 @@ public:
                 const Pending q = queue_[qhead_++];
                 handle(fr, q);
             }
-            if (!heap_.empty()) {
-                std::pop_heap(heap_.begin(), heap_.end(), farther);
-                const Entry e = heap_.back();
-                heap_.pop_back();
+            if (!f2b_.empty()) {
+                const Entry e = f2b_.pop();
                 visit(fr, e);
                 if (iq_.size() >= kIQueueBatch) {
                     issue_invisible(fr);
@@ -132,24 +127,13 @@ private:
     /// (shared machine), CPU outside draws and waits per frame: polling at every node 26 ms,
     /// every 16 nodes 20 ms, every 64 7 ms, never (wait at the end) 3.5 ms.
     static constexpr int kPollEvery = 64;
-    struct Entry {
-        double dist = 0.0;
-        uint32_t node = 0;
-        uint32_t state[CullPipeline::kMaxStages]{};  ///< inherited (heap) / handed down (queues)
-    };
+    using Entry = TraversalEntry;  ///< state: inherited (f2b_) / handed down (iq_, groups_)
     enum class Kind : uint8_t { VisibleLeaf, Invisible };
     struct Pending {
         TestTicket ticket = 0;
         Kind kind = Kind::Invisible;
         uint32_t first = 0, count = 0;  ///< VisibleLeaf: first = node; Invisible: range of groups_
     };
-    static bool farther(const Entry& a, const Entry& b) {
-        return a.dist != b.dist ? a.dist > b.dist : a.node > b.node;
-    }
-    void push(const Entry& e) {
-        heap_.push_back(e);
-        std::push_heap(heap_.begin(), heap_.end(), farther);
-    }
     static bool is_part(const Scene& s, uint32_t n) { return s.kind[n] == NodeKind::Geometry && s.mesh[n] >= 0; }
     [[nodiscard]] bool was_visible(uint32_t n) const { return vis_stamp_[n] == cur_ - 1; }
 
@@ -172,7 +156,7 @@ private:
         for (uint32_t c = e.node + 1; c < end; c += s.subtree_size[c]) {
             ch.node = c;
             ch.dist = fr.nearest_distance(c);
-            push(ch);
+            f2b_.push(ch);
         }
     }
 
@@ -298,7 +282,8 @@ private:
     std::vector<int64_t> vis_stamp_, next_query_;
     std::vector<int> inv_frames_;
     int64_t run_ = 1, cur_ = 1;
-    std::vector<Entry> heap_, iq_, groups_;
+    FrontToBackQueue f2b_;
+    std::vector<Entry> iq_, groups_;
     std::vector<Pending> queue_;
     size_t qhead_ = 0;
     int since_poll_ = 0;

@@ -10,6 +10,7 @@
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/render/renderer.h"
+#include "front_to_back.h"
 #include "occlusion_techniques.h"
 
 namespace cad2sg::render {
@@ -174,17 +175,11 @@ public:
     void run(Frame& fr) override {
         const Scene& s = fr.scene();
         if (s.node_count() == 0) return;
-        heap_.clear();
-        Entry root;
-        root.node = 0;
-        root.dist = fr.nearest_distance(0);
-        fr.root_states(root.state);
-        push(root);
-        while (!heap_.empty()) {
-            std::pop_heap(heap_.begin(), heap_.end(), farther);
-            const Entry e = heap_.back();
-            heap_.pop_back();
-            Entry child;
+        queue_.clear();
+        queue_.push(TraversalEntry::root(fr));
+        while (!queue_.empty()) {
+            const TraversalEntry e = queue_.pop();
+            TraversalEntry child;
             if (!fr.cull_stages(e.node, e.state, child.state)) continue;
             if (fr.has_test()) {
                 const Verdict v = fr.avoid(e.node);
@@ -204,25 +199,13 @@ public:
             for (uint32_t c = e.node + 1; c < end; c += s.subtree_size[c]) {
                 child.node = c;
                 child.dist = fr.nearest_distance(c);
-                push(child);
+                queue_.push(child);
             }
         }
     }
 
 private:
-    struct Entry {
-        double dist = 0.0;
-        uint32_t node = 0;
-        uint32_t state[CullPipeline::kMaxStages]{};
-    };
-    static bool farther(const Entry& a, const Entry& b) {
-        return a.dist != b.dist ? a.dist > b.dist : a.node > b.node;
-    }
-    void push(const Entry& e) {
-        heap_.push_back(e);
-        std::push_heap(heap_.begin(), heap_.end(), farther);
-    }
-    std::vector<Entry> heap_;
+    FrontToBackQueue queue_;
 };
 
 // --- Built-in tests ------------------------------------------------------------------------
@@ -450,6 +433,18 @@ std::string cull_spec_help() {
 }
 
 void validate_cull_spec(const std::string& spec, bool render) { (void)parse_spec(spec, render); }
+
+bool cull_spec_conservative(const std::string& spec) {
+    const ParsedSpec p = parse_spec(spec, true);
+    if (!make_pipeline(p.stages.empty() ? "none" : p.stages).conservative()) return false;
+    const TechniqueEnv env{};  // the factories build without GL (Technique's contract)
+    const Technique* test = p.test;
+    if (!test && p.traversal && p.traversal->needs_test) test = find_technique("oq");
+    if (test && !test->make_test(p.test_arg, env)->conservative()) return false;
+    for (const auto& [t, arg] : p.avoid)
+        if (!t->make_avoidance(arg, env)->conservative()) return false;
+    return true;
+}
 
 // --- FrameRunner ---------------------------------------------------------------------------
 

@@ -31,6 +31,7 @@
 #include "cad2sg/render/frame_runner.h"
 #include "cad2sg/render/renderer.h"
 #include "cad2sg/render/temporal_coherence.h"
+#include "front_to_back.h"
 #include "occlusion_techniques.h"
 
 namespace cad2sg::render {
@@ -112,17 +113,11 @@ public:
         const Scene& sc = s;
         const size_t rebuild_after = std::max<size_t>(kRebuildMin, fr.drawn().size() / 2);
         size_t since_build = 0;
-        heap_.clear();
-        HeapEntry root;
-        root.node = 0;
-        root.dist = fr.nearest_distance(0);
-        fr.root_states(root.state);
-        push(root);
-        while (!heap_.empty()) {
-            std::pop_heap(heap_.begin(), heap_.end(), farther);
-            const HeapEntry e = heap_.back();
-            heap_.pop_back();
-            HeapEntry child;
+        queue_.clear();
+        queue_.push(TraversalEntry::root(fr));
+        while (!queue_.empty()) {
+            const TraversalEntry e = queue_.pop();
+            TraversalEntry child;
             if (!fr.cull_stages(e.node, e.state, child.state)) continue;
             const bool part = is_part(sc, e.node);
             if (!(part && fr.was_drawn(e.node))) {
@@ -134,7 +129,7 @@ public:
                     fr.draw(e.node);
                     mark_visible(sc, e.node);
                     recheck_[e.node] = cur_ + 1 + int64_t(TemporalCoherence::skip_frames(e.node, cur_));
-                    if (++since_build >= rebuild_after && !heap_.empty()) {
+                    if (++since_build >= rebuild_after && !queue_.empty()) {
                         fr.flush();
                         build_pyramid(fr, dc);
                         since_build = 0;
@@ -145,7 +140,7 @@ public:
             for (uint32_t c = e.node + 1; c < end; c += sc.subtree_size[c]) {
                 child.node = c;
                 child.dist = fr.nearest_distance(c);
-                push(child);
+                queue_.push(child);
             }
         }
     }
@@ -226,19 +221,7 @@ private:
     }
 
     static constexpr size_t kRebuildMin = 32;  ///< phase-2 parts drawn before a pyramid rebuild
-    struct HeapEntry {
-        double dist = 0.0;
-        uint32_t node = 0;
-        uint32_t state[CullPipeline::kMaxStages]{};
-    };
-    static bool farther(const HeapEntry& a, const HeapEntry& b) {
-        return a.dist != b.dist ? a.dist > b.dist : a.node > b.node;
-    }
-    void push(const HeapEntry& e) {
-        heap_.push_back(e);
-        std::push_heap(heap_.begin(), heap_.end(), farther);
-    }
-    std::vector<HeapEntry> heap_;
+    FrontToBackQueue queue_;
 
     SceneRenderer* renderer_;
     std::vector<int64_t> vis_stamp_, recheck_;

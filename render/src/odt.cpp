@@ -6,6 +6,7 @@
 #include "cad2sg/render/frame_runner.h"
 #include "cad2sg/render/occupancy_map.h"
 #include "cad2sg/render/renderer.h"
+#include "front_to_back.h"
 #include "occlusion_techniques.h"
 
 namespace cad2sg::render {
@@ -23,20 +24,14 @@ public:
         if (om_.width() != f.width || om_.height() != f.height) om_.resize(f.width, f.height);
         om_.clear();
         fr.stats().max_tests = max_tests_;
-        heap_.clear();
+        f2b_.clear();
         pending_.clear();
-        Entry root;
-        root.node = 0;
-        root.dist = fr.nearest_distance(0);
-        fr.root_states(root.state);
-        push_heap(root);
+        f2b_.push(TraversalEntry::root(fr));
 
         // Listing 6.1, stage 1: nodes whose screen box reaches a tile no drawn part has
         // touched are visible without a query; the rest wait in the pending queue P.
-        while (!heap_.empty()) {
-            std::pop_heap(heap_.begin(), heap_.end(), farther);
-            Entry e = heap_.back();
-            heap_.pop_back();
+        while (!f2b_.empty()) {
+            Entry e = f2b_.pop();
             if (!stage(fr, e)) continue;
             const Verdict v = fr.avoid(e.node);
             if (v == Verdict::Occluded) {
@@ -108,22 +103,7 @@ public:
 
 private:
     static constexpr int kInitialMaxTests = 3;
-    struct Entry {
-        double dist = 0.0;
-        uint32_t node = 0;
-        bool staged = false;  ///< the immediate stages ran; `state` holds the handed-down words
-        uint32_t state[CullPipeline::kMaxStages]{};
-    };
-    static bool farther(const Entry& a, const Entry& b) {
-        return a.dist != b.dist ? a.dist > b.dist : a.node > b.node;
-    }
-    static void sort_front_to_back(std::vector<Entry>& v) {
-        std::sort(v.begin(), v.end(), [](const Entry& a, const Entry& b) { return farther(b, a); });
-    }
-    void push_heap(const Entry& e) {
-        heap_.push_back(e);
-        std::push_heap(heap_.begin(), heap_.end(), farther);
-    }
+    using Entry = TraversalEntry;
     /// Runs the immediate stages once per node (view-frustum culling of the listings).
     static bool stage(Frame& fr, Entry& e) {
         if (e.staged) return true;
@@ -148,7 +128,7 @@ private:
             ch.dist = fr.nearest_distance(c);
             std::copy_n(e.state, CullPipeline::kMaxStages, ch.state);
             if (to_heap)
-                push_heap(ch);
+                f2b_.push(ch);
             else
                 pending_.push_back(ch);
         }
@@ -167,7 +147,8 @@ private:
 
     int max_tests_ = kInitialMaxTests;
     OccupancyMap om_;
-    std::vector<Entry> heap_, pending_, traversal_, batch_, direct_;
+    FrontToBackQueue f2b_;
+    std::vector<Entry> pending_, traversal_, batch_, direct_;
     std::vector<TestTicket> tickets_;
 };
 

@@ -221,7 +221,7 @@ def cmd_resume(cad2sg, out):
         fail(f"{len(first)} cells stored after --stop-after 3")
     p = run(args)
     second = cells(out)
-    total = 3 * 1 * 2  # structures x culls (vfc) x repeats
+    total = 3 * 2 * 2  # structures x culls (the default: vfc and the best occlusion mode, odt) x repeats
     if len(second) != total:
         fail(f"{len(second)} cells after the rerun, expected {total}")
     for k, v in first.items():
@@ -234,8 +234,10 @@ def cmd_resume(cad2sg, out):
     if cells(out) != second:
         fail("a rerun of a finished study measured again")
     res, rows = load(out)
-    if len(rows) != 3:
+    if len(rows) != 6:
         fail(f"{len(rows)} rows")
+    if sorted({r["cull"] for r in res["rows"]}) != ["vfc", "vfc,odt"]:
+        fail(f"default culling modes {sorted({r['cull'] for r in res['rows']})}, expected vfc and vfc,odt")
     # Different arguments into the same DIR: a clear error, or a fresh study with --fresh.
     p = run(args[:-2] + ["--frames", "2"], expect=64)
     if "other arguments" not in p.stderr or "--fresh" not in p.stderr:
@@ -264,12 +266,9 @@ def cmd_errors(cad2sg, out):
         p = run([cad2sg, "study", *extra, "-o", d, "--quick"] if extra else [cad2sg, "study"], expect=64)
         if needle and needle not in p.stderr:
             fail(f"study {' '.join(extra)}: message lacks {needle!r}: {p.stderr}")
-    p = run([cad2sg, "study", "culling", "--quick", "synthetic:city:2", "-o", d, "--preset", "thesis"], expect=None)
-    if p.returncode == 64:
-        if "lacks" not in p.stderr:
-            fail(f"--preset thesis: unclear message {p.stderr}")
-    elif p.returncode != 0:
-        fail(f"--preset thesis: exit {p.returncode}")
+    # Every mode of the thesis preset exists (the frame runner's techniques): it must run.
+    p = run([cad2sg, "study", "culling", "--quick", "synthetic:city:2", "-o", d, "--preset", "thesis",
+             "--no-plots", "--fresh"], expect=0)
     blocker = os.path.join(out, "a_file")
     open(blocker, "w").write("x")
     p = run([cad2sg, "study", "structure", "--quick", "synthetic:city:2", "-o", os.path.join(blocker, "dir")], expect=3)

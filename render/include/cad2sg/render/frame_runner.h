@@ -277,6 +277,9 @@ private:
 
 /// Checks a spec without a scene (for early usage errors). `render` false = --no-render.
 void validate_cull_spec(const std::string& spec, bool render = true);
+/// Whether every part of a valid `spec` is conservative (FrameRunner::conservative without a
+/// scene or GL). Throws UsageError as validate_cull_spec.
+[[nodiscard]] bool cull_spec_conservative(const std::string& spec);
 
 // --- Built-in traversals and tests, for tests and for other traversals to reuse.
 /// Pre-order over the flat arrays with the immediate stages (what CullPipeline::cull does);
