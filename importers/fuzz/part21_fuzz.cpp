@@ -26,7 +26,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }();
     const std::string text(reinterpret_cast<const char*>(data), size);
     using namespace cad2sg::detail;
-    if (part21_nesting(text, kMaxPart21Nesting).depth > kMaxPart21Nesting) return 0;
+    if (const Part21Nesting n = part21_nesting(text, kMaxPart21Nesting);
+        n.depth > kMaxPart21Nesting || n.huge_id_line > 0)
+        return 0;  // refused before any parser sees it (Part21Library::ReadFile)
     std::string why;
     bool refused = false;
     const auto records = parse_part21(text, why, &refused);

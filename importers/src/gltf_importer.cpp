@@ -227,7 +227,9 @@ class GltfReader {
         }
         try {
             doc_ = json::parse(json_text);
-        } catch (const json::parse_error& e) {
+        } catch (const json::exception& e) {
+            // parse_error, and out_of_range for a number that overflows ("1e99999"; found by
+            // gltf_fuzz): json::exception is the base of both.
             fail(std::string("invalid glTF JSON: ") + e.what());
         }
         if (!doc_.is_object()) fail("invalid glTF: the JSON is not an object");
@@ -969,6 +971,8 @@ class GltfReader {
             const draco::PointIndex pi(i);
             glm::vec3 p(0.0f);
             pos->ConvertValue<float>(pos->mapped_index(pi), 3, &p.x);
+            if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+                fail(ew + ": a decoded POSITION is NaN or infinite");  // found by draco_fuzz
             mesh.positions.push_back(p);
             if (nrm) {
                 glm::vec3 n(0.0f);

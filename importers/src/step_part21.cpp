@@ -661,12 +661,17 @@ Standard_Integer Part21Library::ReadFile(const Standard_CString name,
         return 1;
     };
     // Both parsers and OpenCASCADE's loading of sub-lists recurse per parenthesis level.
-    if (const Part21Nesting nest = part21_nesting(text, kMaxPart21Nesting);
-        nest.depth > kMaxPart21Nesting)
+    const Part21Nesting nest = part21_nesting(text, kMaxPart21Nesting);
+    if (nest.depth > kMaxPart21Nesting)
         return refuse(
             fmt::format("line {}: parameters nested more than {} parentheses deep (the "
                         "limit of this reader)",
                         nest.line, kMaxParameterNesting));
+    if (nest.huge_id_line > 0)
+        return refuse(
+            fmt::format("line {}: entity instance number {} is above {} (the limit of "
+                        "OpenCASCADE's reader)",
+                        nest.huge_id_line, nest.huge_id, kMaxInstanceNumber));
     if (!own_parser_) {
         if (const size_t at = find_scope(text); at != std::string::npos)
             return refuse(fmt::format("line {}: {}", line_of(text, at), kScopeRefusal));

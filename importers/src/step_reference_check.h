@@ -13,6 +13,7 @@
 #include <Interface_Graph.hxx>
 #include <StepData_StepModel.hxx>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -35,10 +36,16 @@ constexpr size_t kStepReadStackBytes = size_t(256) << 20;
 
 /// The deepest parenthesis nesting in Part 21 `text` (outside strings and comments) and the
 /// 1-based line where it is first reached; stops counting (returns early) above `limit`.
+/// Also notes the first entity instance number (`#N`, outside strings and comments) above
+/// kMaxInstanceNumber: huge_id_line > 0 and huge_id its text.
 struct Part21Nesting {
     size_t depth = 0;
     size_t line = 0;
+    size_t huge_id_line = 0;
+    std::string huge_id;
 };
+/// Largest entity instance number accepted: OpenCASCADE 7.6 keeps them in an int.
+constexpr uint64_t kMaxInstanceNumber = 2147483647;
 [[nodiscard]] Part21Nesting part21_nesting(std::string_view text, size_t limit);
 
 /// Checks `model` (as loaded, before any transfer) with `graph` (its reference graph, as the

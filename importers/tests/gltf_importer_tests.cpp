@@ -370,3 +370,11 @@ TEST(ImportFile, NonFiniteVertexIsRefusedNamingANodeThatUsesIt) {
     (void)ok.add_node(0, NodeKind::Geometry, "bolt", glm::dmat4(1.0), gm);
     EXPECT_NO_THROW(reject_non_finite(ok.build("y.glb"), "y.glb"));
 }
+
+TEST(GltfImporter, NumberOverflowingDoubleIsAnInputError) {
+    // nlohmann::json throws out_of_range (not parse_error) for it: found by gltf_fuzz.
+    const std::string text =
+        R"({"asset": {"version": "2.0"}, "nodes": [{"scale": [33333333e33333333, 1, 1]}]})";
+    EXPECT_THAT(import_error(write_file("overflow_number.gltf", text)),
+                HasSubstr("invalid glTF JSON"));
+}

@@ -359,6 +359,15 @@ def make_obj_cases(out):
           "v 0 0 0\nv 3.1+e2 0 0\nv 0 1 0\nf 1 2 3\n")
 
 
+def step_huge_id():
+    """A box whose last entity is renumbered #11111111111111 (beyond int): OpenCASCADE 7.6's
+    reader wraps it and crashes in Interface_InterfaceModel::AddEntity (found by part21_fuzz)."""
+    text = step_box()
+    last = text.rindex("\n#") + 1
+    end = text.index("=", last)
+    return text[:last] + "#11111111111111" + text[end:]
+
+
 def step_ragged_bspline():
     """A real OpenCASCADE 7.6 crasher: bug28366_fuselage.stp (corpus) with the first row of one
     B_SPLINE_SURFACE_WITH_KNOTS control-point grid 8 points longer than the others; every
@@ -389,6 +398,7 @@ STEP_CASES = {
     "step_chain_10000": lambda: step_chain(10000),
     "step_chain_10001": lambda: step_chain(10001),
     "step_ragged_bspline": step_ragged_bspline,
+    "step_huge_id": step_huge_id,
 }
 # Not made by default (the bench script bench/hostile_memory.sh makes them).
 BIG_CASES = {
