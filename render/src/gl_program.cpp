@@ -5,6 +5,23 @@
 #include "cad2sg/render/errors.h"
 
 namespace cad2sg::render::detail {
+
+const char* const kMeshVertexShader = R"(#version 450 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 0) uniform mat4 u_model_view;
+layout(location = 1) uniform mat4 u_projection;
+layout(location = 2) uniform mat3 u_normal_matrix;
+out vec3 v_position;
+out vec3 v_normal;
+void main() {
+    vec4 p = u_model_view * vec4(a_position, 1.0);
+    v_position = p.xyz;
+    v_normal = u_normal_matrix * a_normal;
+    gl_Position = u_projection * p;
+}
+)";
+
 namespace {
 
 GLuint compile(const char* what, GLenum type, const char* src) {

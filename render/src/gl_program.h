@@ -5,6 +5,11 @@
 
 namespace cad2sg::render::detail {
 
+/// The vertex stage of every mesh program (renderer, id pass, picture): camera-relative
+/// model-view at location 0, projection 1, normal matrix 2; passes the eye-space position and
+/// normal on as v_position / v_normal.
+extern const char* const kMeshVertexShader;
+
 /// Compiles `vertex_src` and `fragment_src` (GLSL 4.50) and links them into a program; the
 /// shader objects are deleted after linking. Returns the program name (owned by the caller,
 /// glDeleteProgram). Throws RenderError naming `what` (e.g. "picture") and carrying the GL's

@@ -29,21 +29,6 @@ namespace {
 // 4th ed., 10.3, "hemisphere lighting"), a Blinn-Phong highlight. Colours are linear; the
 // output is gamma-encoded (sRGB approximation). Normals are turned towards the viewer: CAD
 // tessellations are not always consistently wound and faces are drawn from both sides.
-constexpr const char* kSurfaceVS = R"(#version 450 core
-layout(location = 0) in vec3 a_position;
-layout(location = 1) in vec3 a_normal;
-layout(location = 0) uniform mat4 u_model_view;
-layout(location = 1) uniform mat4 u_projection;
-layout(location = 2) uniform mat3 u_normal_matrix;
-out vec3 v_position;
-out vec3 v_normal;
-void main() {
-    vec4 p = u_model_view * vec4(a_position, 1.0);
-    v_position = p.xyz;
-    v_normal = u_normal_matrix * a_normal;
-    gl_Position = u_projection * p;
-}
-)";
 constexpr const char* kSurfaceFS = R"(#version 450 core
 in vec3 v_position;
 in vec3 v_normal;
@@ -590,7 +575,7 @@ struct PictureRenderer::Impl {
 
 PictureRenderer::PictureRenderer(const Scene& scene, PictureOptions opt)
     : impl_(std::make_unique<Impl>(scene, opt)) {
-    impl_->surface = link_program(kSurfaceVS, kSurfaceFS);
+    impl_->surface = link_program(detail::kMeshVertexShader, kSurfaceFS);
     impl_->background = link_program(kBackgroundVS, kBackgroundFS);
     if (opt.edges) impl_->edge = link_program(kEdgeVS, kEdgeFS);
     impl_->upload();

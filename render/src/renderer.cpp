@@ -16,21 +16,6 @@
 namespace cad2sg::render {
 namespace {
 
-constexpr const char* kVertexShader = R"(#version 450 core
-layout(location = 0) in vec3 a_position;
-layout(location = 1) in vec3 a_normal;
-layout(location = 0) uniform mat4 u_model_view;
-layout(location = 1) uniform mat4 u_projection;
-layout(location = 2) uniform mat3 u_normal_matrix;
-out vec3 v_position;
-out vec3 v_normal;
-void main() {
-    vec4 p = u_model_view * vec4(a_position, 1.0);
-    v_position = p.xyz;
-    v_normal = u_normal_matrix * a_normal;
-    gl_Position = u_projection * p;
-}
-)";
 
 // Headlight: the light sits at the eye (eye space origin). abs(): vertex normals of CAD
 // tessellations may disagree with the winding; both sides are lit alike.
@@ -190,7 +175,7 @@ struct SceneRenderer::Impl {
     }
 
     static GLuint link(const char* vsrc, const char* fsrc) { return detail::link_program("renderer", vsrc, fsrc); }
-    void build_program() { program = link(kVertexShader, kFragmentShader); }
+    void build_program() { program = link(detail::kMeshVertexShader, kFragmentShader); }
 
     /// Camera-relative model-view of `node`: translate by (world - eye) in double, then rotate.
     glm::dmat4 model_view(uint32_t node, const glm::dmat4& rot, const glm::dvec3& eye) const {
@@ -430,7 +415,7 @@ QueryTicket SceneRenderer::query_boxes(const FrameContext& f, std::span<const Aa
 
 QueryTicket SceneRenderer::query_part(const FrameContext& f, uint32_t node) {
     Impl& im = *impl_;
-    if (!im.id_program) im.id_program = Impl::link(kVertexShader, kIdFragmentShader);
+    if (!im.id_program) im.id_program = Impl::link(detail::kMeshVertexShader, kIdFragmentShader);
     std::vector<Draw> all, transparent;
     DrawCounts counts;
     im.collect(f, std::span<const uint32_t>(&node, 1), all, transparent, counts, false);
@@ -505,7 +490,7 @@ void SceneRenderer::read_depth(int x, int y, int w, int h, float* out) {
 
 DrawCounts SceneRenderer::draw_ids(const FrameContext& f, std::span<const uint32_t> parts) {
     Impl& im = *impl_;
-    if (!im.id_program) im.id_program = Impl::link(kVertexShader, kIdFragmentShader);
+    if (!im.id_program) im.id_program = Impl::link(detail::kMeshVertexShader, kIdFragmentShader);
     DrawCounts counts;
     im.draws.clear();
     std::vector<Draw> transparent;
