@@ -303,6 +303,26 @@ class Checker {
 
 Part21Nesting part21_nesting(std::string_view text, size_t limit) {
     Part21Nesting r;
+    // Instance numbers beyond int: OpenCASCADE's reader (and so both parsers' load) keeps
+    // them in int and crashes on the wrapped value (found by part21_fuzz). Looked for
+    // everywhere, strings and comments included: a file whose quotes do not pair up would
+    // otherwise hide one from the scan below (part21_fuzz found that too); a '#' and ten
+    // digits inside a real string is the only false refusal.
+    for (size_t i = text.find('#'); i != std::string_view::npos; i = text.find('#', i + 1)) {
+        size_t k = i + 1;
+        uint64_t v = 0;
+        while (k < text.size() && text[k] >= '0' && text[k] <= '9' && v <= kMaxInstanceNumber)
+            v = v * 10 + uint64_t(text[k++] - '0');
+        if (v <= kMaxInstanceNumber) continue;
+        size_t e = k;
+        while (e < text.size() && text[e] >= '0' && text[e] <= '9') ++e;
+        r.huge_id_line =
+            1 + static_cast<size_t>(
+                    std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(i), '\n'));
+        r.huge_id = e - i <= 24 ? std::string(text.substr(i, e - i))
+                                : std::string(text.substr(i, 21)) + "...";
+        break;
+    }
     size_t depth = 0, line = 1;
     for (size_t i = 0; i < text.size(); ++i) {
         const char c = text[i];
@@ -316,21 +336,6 @@ Part21Nesting part21_nesting(std::string_view text, size_t limit) {
             }
         } else if (c == ')') {
             if (depth) --depth;
-        } else if (c == '#' && r.huge_id_line == 0) {
-            // An instance number beyond int: OpenCASCADE's reader (and so both parsers' load)
-            // keeps them in int and crashes on the wrapped value (found by part21_fuzz).
-            size_t k = i + 1;
-            uint64_t v = 0;
-            while (k < text.size() && text[k] >= '0' && text[k] <= '9' && v <= kMaxInstanceNumber)
-                v = v * 10 + uint64_t(text[k++] - '0');
-            if (v > kMaxInstanceNumber) {
-                size_t e = k;
-                while (e < text.size() && text[e] >= '0' && text[e] <= '9') ++e;
-                r.huge_id_line = line;
-                r.huge_id = e - i <= 24 ? std::string(text.substr(i, e - i))
-                                        : std::string(text.substr(i, 21)) + "...";
-            }
-            i = k - 1;
         } else if (c == ';') {
             depth = 0;           // a record ends: an unbalanced one does not carry over
         } else if (c == '\'') {  // a string: '' inside is a quote
