@@ -1,13 +1,12 @@
 #include <epoxy/gl.h>
 // (epoxy first: it must precede any other GL header)
-#include "cad2sg/render/oracle.h"
-
 #include <fmt/format.h>
 
 #include <chrono>
 
 #include "cad2sg/render/errors.h"
 #include "cad2sg/render/frame_runner.h"
+#include "cad2sg/render/oracle.h"
 #include "cad2sg/render/renderer.h"
 #include "occlusion_techniques.h"
 
@@ -21,7 +20,8 @@ VisibilityOracle::VisibilityOracle(SceneRenderer& r, int width, int height)
     glCreateRenderbuffers(1, &ids_);
     glCreateRenderbuffers(1, &depth_);
     glNamedRenderbufferStorage(ids_, GL_R32UI, width, height);
-    glNamedRenderbufferStorage(depth_, GL_DEPTH32F_STENCIL8, width, height);  // as Framebuffer's default
+    glNamedRenderbufferStorage(depth_, GL_DEPTH32F_STENCIL8, width,
+                               height);  // as Framebuffer's default
     glNamedFramebufferRenderbuffer(fbo_, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, ids_);
     glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, depth_);
     const GLenum st = glCheckNamedFramebufferStatus(fbo_, GL_FRAMEBUFFER);
@@ -29,7 +29,8 @@ VisibilityOracle::VisibilityOracle(SceneRenderer& r, int width, int height)
         glDeleteFramebuffers(1, &fbo_);
         glDeleteRenderbuffers(1, &ids_);
         glDeleteRenderbuffers(1, &depth_);
-        throw RenderError(fmt::format("oracle id target {}x{} incomplete (status 0x{:x})", width, height, st));
+        throw RenderError(
+            fmt::format("oracle id target {}x{} incomplete (status 0x{:x})", width, height, st));
     }
 }
 
@@ -39,11 +40,11 @@ VisibilityOracle::~VisibilityOracle() {
     glDeleteRenderbuffers(1, &depth_);
 }
 
-void VisibilityOracle::compute(const FrameContext& f, std::span<const uint32_t> candidates,
-                               std::vector<uint32_t>& visible) {
+void VisibilityOracle::id_pass(const FrameContext& f, std::span<const uint32_t> candidates,
+                               bool box_queries, Frame* fr) {
     if (f.width != width_ || f.height != height_)
-        throw RenderError(fmt::format("oracle frame {}x{} does not match its target {}x{}", f.width, f.height, width_,
-                                      height_));
+        throw RenderError(fmt::format("oracle frame {}x{} does not match its target {}x{}", f.width,
+                                      f.height, width_, height_));
     GLint prev_draw = 0, prev_read = 0, vp[4];
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &prev_draw);
     glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &prev_read);
@@ -53,46 +54,83 @@ void VisibilityOracle::compute(const FrameContext& f, std::span<const uint32_t> 
     glClearNamedFramebufferuiv(fbo_, GL_COLOR, 0, zero);
     glDepthMask(GL_TRUE);
     // The far plane's depth in the renderer's convention (camera.h): 0 under reverse-Z.
-    glClearNamedFramebufferfi(fbo_, GL_DEPTH_STENCIL, 0, renderer_.depth_reversed() ? 0.0f : 1.0f, 0);
+    glClearNamedFramebufferfi(fbo_, GL_DEPTH_STENCIL, 0, renderer_.depth_reversed() ? 0.0f : 1.0f,
+                              0);
     (void)renderer_.draw_ids(f, candidates);
-    // Transparent parts: visible when a fragment passes the opaque depth (they never write
-    // depth, so they cannot hide each other).
-    transparent_.clear();
+    queried_.clear();
     tickets_.clear();
-    for (uint32_t p : candidates)
-        if (renderer_.has_transparency(p)) {
-            transparent_.push_back(p);
-            tickets_.push_back(renderer_.query_part(f, p));
+    if (box_queries) {
+        // The box bound: every candidate's query box (the inflated box every query-based
+        // method draws, Frame::query_box) against the frame's FINAL opaque depth. A box
+        // holds its part, and the query's "nearer or equal" test keeps the box's front at or
+        // in front of the part's own depth, so a part's own surface never hides its box.
+        for (uint32_t p : candidates) {
+            queried_.push_back(p);
+            if (fr->needs_no_test(p)) {
+                tickets_.push_back(kNoTicket);
+                continue;
+            }
+            const Aabb q = fr->query_box(p);
+            tickets_.push_back(
+                renderer_.query_boxes(f, std::span<const Aabb>(&q, 1), QueryKind::AnySamples));
         }
-    pixels_.resize(size_t(width_) * size_t(height_));
-    glPixelStorei(GL_PACK_ALIGNMENT, 4);
-    glReadPixels(0, 0, width_, height_, GL_RED_INTEGER, GL_UNSIGNED_INT, pixels_.data());
+    } else {
+        // Transparent parts: visible when a fragment passes the opaque depth (they never write
+        // depth, so they cannot hide each other).
+        for (uint32_t p : candidates)
+            if (renderer_.has_transparency(p)) {
+                queried_.push_back(p);
+                tickets_.push_back(renderer_.query_part(f, p));
+            }
+        pixels_.resize(size_t(width_) * size_t(height_));
+        glPixelStorei(GL_PACK_ALIGNMENT, 4);
+        glReadPixels(0, 0, width_, height_, GL_RED_INTEGER, GL_UNSIGNED_INT, pixels_.data());
+    }
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(prev_draw));
     glBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(prev_read));
     glViewport(vp[0], vp[1], vp[2], vp[3]);
+}
 
+void VisibilityOracle::new_stamp() {
     const size_t n = renderer_.scene().node_count();
     if (seen_stamp_.size() != n) seen_stamp_.assign(n, 0);
     if (++stamp_ == 0) {
         std::fill(seen_stamp_.begin(), seen_stamp_.end(), 0u);
         stamp_ = 1;
     }
+}
+
+void VisibilityOracle::compute(const FrameContext& f, std::span<const uint32_t> candidates,
+                               std::vector<uint32_t>& visible) {
+    id_pass(f, candidates, false, nullptr);
+    new_stamp();
+    const size_t n = seen_stamp_.size();
     for (uint32_t id : pixels_)
         if (id != 0 && id - 1 < n) seen_stamp_[id - 1] = stamp_;
-    for (size_t k = 0; k < transparent_.size(); ++k)
-        if (renderer_.query_result(tickets_[k]) > 0) seen_stamp_[transparent_[k]] = stamp_;
+    for (size_t k = 0; k < queried_.size(); ++k)
+        if (renderer_.query_result(tickets_[k]) > 0) seen_stamp_[queried_[k]] = stamp_;
     for (uint32_t p : candidates)
         if (seen_stamp_[p] == stamp_) visible.push_back(p);
+}
+
+void VisibilityOracle::compute_box_bound(Frame& fr, std::span<const uint32_t> candidates,
+                                         std::vector<uint32_t>& visible) {
+    id_pass(fr.context(), candidates, true, &fr);
+    for (size_t k = 0; k < queried_.size(); ++k)
+        if (tickets_[k] == kNoTicket || renderer_.query_result(tickets_[k]) > 0)
+            visible.push_back(queried_[k]);
 }
 
 namespace {
 
 /// `--cull oracle`: the frame's candidates (immediate stages, pre-order), the id pass
-/// (timed as FrameStats::oracle_ms), then only the visible set is drawn.
+/// (timed as FrameStats::oracle_ms), then only the visible set is drawn. `oracle:box`: the
+/// same, but the set is the parts whose query box passes against the final depth (the box
+/// bound, see VisibilityOracle::compute_box_bound).
 class OracleTraversal final : public Traversal {
-public:
-    explicit OracleTraversal(SceneRenderer* r) : renderer_(r) {}
-    std::string name() const override { return "oracle"; }
+  public:
+    OracleTraversal(SceneRenderer* r, bool box_bound) : renderer_(r), box_bound_(box_bound) {}
+    std::string name() const override { return box_bound_ ? "oracle:box" : "oracle"; }
     void run(Frame& fr) override {
         const Scene& s = fr.scene();
         const FrameContext& f = fr.context();
@@ -105,14 +143,20 @@ public:
             oracle_h_ = f.height;
         }
         visible_.clear();
-        oracle_->compute(f, candidates_, visible_);
-        fr.stats().oracle_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        if (box_bound_)
+            oracle_->compute_box_bound(fr, candidates_, visible_);
+        else
+            oracle_->compute(f, candidates_, visible_);
+        fr.stats().oracle_ms +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
         (void)s;
         for (uint32_t p : visible_) fr.draw(p);
     }
 
-private:
+  private:
     SceneRenderer* renderer_;
+    bool box_bound_;
     std::unique_ptr<VisibilityOracle> oracle_;
     int oracle_w_ = 0, oracle_h_ = 0;
     std::vector<uint32_t> candidates_, visible_;
@@ -155,10 +199,15 @@ void add_oracle_technique(std::vector<Technique>& t) {
     o.kind = Technique::Kind::Traversal;
     o.needs_gl = true;
     o.forbids_test = true;
-    o.help = "exact visible set by an id pass (timed apart), then only that drawn: the lower bound";
-    o.make_traversal = [](const std::string& arg, const TechniqueEnv& env) -> std::unique_ptr<Traversal> {
-        if (!arg.empty()) throw UsageError("--cull: 'oracle' takes no ':' argument");
-        return std::make_unique<OracleTraversal>(env.renderer);
+    o.help =
+        "exact visible set by an id pass (timed apart), then only that drawn: the lower bound; "
+        "oracle:box = the parts whose query box passes against the final depth: the bound of box "
+        "tests";
+    o.make_traversal = [](const std::string& arg,
+                          const TechniqueEnv& env) -> std::unique_ptr<Traversal> {
+        if (!arg.empty() && arg != "box")
+            throw UsageError("--cull: 'oracle' takes no argument but ':box'");
+        return std::make_unique<OracleTraversal>(env.renderer, arg == "box");
     };
     t.push_back(std::move(o));
 }

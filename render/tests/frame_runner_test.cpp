@@ -205,7 +205,7 @@ TEST_F(RunnerGl, ConservativeTechniquesArePixelIdenticalToNoCulling) {
     for (const char* spec : {"oq", "vfc,backface,oqany", "vfc,stencil", "vfc,zread", "vfc,odt", "vfc,backface,odt,oqany",
                              "vfc,f2b", "vfc,backface,oracle", "vfc,oq,om,sdb", "vfc,backface,oqany,tc,sdb:4",
                              "vfc,chc++", "vfc,backface,chc++,oqany", "chc++:sync,stencil", "vfc,chc++:sync", "vfc,hiz", "hiz",
-                             "vfc,hiz:gpu"}) {
+                             "vfc,hiz:gpu", "vfc,oracle:box"}) {
         for (int which = 0; which < 2; ++which) {
             const Scene& s = which ? city : parts;
             const ExactnessReport r = compare_with_none(s, spec, which ? vc : vp, 80, 60);
@@ -230,6 +230,35 @@ TEST_F(RunnerGl, QueriesCullSomethingOnAnOccludedScene) {
     EXPECT_EQ(r.diff, 0);
     EXPECT_GT(r.occluded, 0u);
     EXPECT_LT(r.parts, r.parts_none);
+}
+
+// The box bound (oracle:box) lies between the exact set and any query method's: a box that
+// shows against the final depth shows against the partial depth a front-to-back oq walk
+// tests it with (and a hidden parent hides its children's boxes, which it holds), and every
+// part that shows has a box that shows.
+TEST_F(RunnerGl, OracleBoxBoundLiesBetweenTheOracleAndOcclusionQueries) {
+    const Scene city = make_city_scene(6);
+    const CameraPath walk = CameraPath::walk(city.world_bounds[0], {0, 1, 0});
+    SceneRenderer r(city);
+    Framebuffer fb(160, 120);
+    fb.bind();
+    FrameRunner oracle(city, &r, "vfc,oracle"), box(city, &r, "vfc,oracle:box"),
+        oq(city, &r, "vfc,oq");
+    uint64_t exact_sum = 0, box_sum = 0, oq_sum = 0;
+    for (int i = 0; i < 6; ++i) {
+        FrameContext f = FrameContext::make(
+            city, with_clip_planes(walk.frame(i, 6), city.world_bounds[0]), 160, 120);
+        f.frame = i;
+        const uint64_t e = oracle.run(f).parts_drawn, b = box.run(f).parts_drawn,
+                       q = oq.run(f).parts_drawn;
+        EXPECT_LE(e, b) << "frame " << i;
+        EXPECT_LE(b, q) << "frame " << i;
+        exact_sum += e;
+        box_sum += b;
+        oq_sum += q;
+    }
+    EXPECT_LT(exact_sum, box_sum);  // boxes cost parts on a city walk (facades hide parts of boxes)
+    EXPECT_GT(exact_sum, 0u);
 }
 
 // CHC++ and two-phase Hi-Z keep last frame's visibility: on coherent camera paths (a walk

@@ -3,8 +3,8 @@
 /// frame. An id pass draws the candidate parts' opaque primitives with the depth test into an
 /// R32UI target of its own, each writing its node id + 1, and reads the ids back. Parts with
 /// a transparent primitive are then drawn under a query against that depth (they never
-/// occlude and are drawn last, so this is exact for them too). Ties: two parts at exactly equal depth in a pixel go to the one drawn
-/// first in the renderer's order, as in the image.
+/// occlude and are drawn last, so this is exact for them too). Ties: two parts at exactly equal
+/// depth in a pixel go to the one drawn first in the renderer's order, as in the image.
 ///
 /// It is the lower bound of every culling method's frame (`--cull oracle`: draw only that set)
 /// and the reference that says which parts a method drew in vain (wasted) or missed.
@@ -18,9 +18,10 @@
 namespace cad2sg::render {
 
 class SceneRenderer;
+class Frame;
 
 class VisibilityOracle {
-public:
+  public:
     /// A current GL context is required; `r` must outlive the oracle.
     VisibilityOracle(SceneRenderer& r, int width, int height);
     ~VisibilityOracle();
@@ -30,15 +31,30 @@ public:
     /// Appends to `visible` the parts of `candidates` (Geometry node ids) that show in `f`,
     /// in the order of `candidates`. Restores the bound framebuffer and the viewport.
     /// Waits for the GL (reads the id image back).
-    void compute(const FrameContext& f, std::span<const uint32_t> candidates, std::vector<uint32_t>& visible);
+    void compute(const FrameContext& f, std::span<const uint32_t> candidates,
+                 std::vector<uint32_t>& visible);
 
-private:
+    /// The box bound (`--cull oracle:box`): appends the parts of `candidates` whose query box
+    /// (Frame::query_box, the inflated box every query-based method tests) shows a sample in
+    /// front of the frame's FINAL opaque depth, or that need no test (Frame::needs_no_test:
+    /// a box that holds the eye or crosses the near plane). No conservative method that tests
+    /// a part by its box, whatever depth it tests against, can draw fewer parts; the gap
+    /// between this set and compute()'s is what boxes cost. Waits for the GL.
+    void compute_box_bound(Frame& fr, std::span<const uint32_t> candidates,
+                           std::vector<uint32_t>& visible);
+
+  private:
+    static constexpr uint32_t kNoTicket = ~0u;
+    void id_pass(const FrameContext& f, std::span<const uint32_t> candidates, bool box_queries,
+                 Frame* fr);
+    void new_stamp();
+
     SceneRenderer& renderer_;
     int width_, height_;
     uint32_t fbo_ = 0, ids_ = 0, depth_ = 0;
     std::vector<uint32_t> pixels_;
     std::vector<uint32_t> seen_stamp_;
-    std::vector<uint32_t> transparent_, tickets_;
+    std::vector<uint32_t> queried_, tickets_;
     uint32_t stamp_ = 0;
 };
 
