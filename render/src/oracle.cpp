@@ -2,6 +2,7 @@
 // (epoxy first: it must precede any other GL header)
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "cad2sg/render/errors.h"
@@ -60,19 +61,30 @@ void VisibilityOracle::id_pass(const FrameContext& f, std::span<const uint32_t> 
     queried_.clear();
     tickets_.clear();
     if (box_queries) {
-        // The box bound: every candidate's query box (the inflated box every query-based
-        // method draws, Frame::query_box) against the frame's FINAL opaque depth. A box
-        // holds its part, and the query's "nearer or equal" test keeps the box's front at or
-        // in front of the part's own depth, so a part's own surface never hides its box.
-        for (uint32_t p : candidates) {
-            queried_.push_back(p);
-            if (fr->needs_no_test(p)) {
+        // The box bound: the query box (Frame::query_box, the inflated box every query-based
+        // method draws) of every candidate AND of each of its ancestors, against the frame's
+        // FINAL opaque depth. A box holds its part, and the query's "nearer or equal" test
+        // with its polygon offset keeps the box's front at or in front of the part's own
+        // depth, so a part's own surface never hides its box. Ancestors too: the offset
+        // grows with a face's depth slope, so a small box can pass where the larger box of
+        // its group does not (measured on the picker: 61 such parts in one view), and a
+        // hierarchical walk culls those with their group.
+        new_stamp();
+        for (uint32_t p : candidates)
+            for (int32_t k = int32_t(p); k >= 0 && seen_stamp_[size_t(k)] != stamp_;
+                 k = renderer_.scene().parent[size_t(k)]) {
+                seen_stamp_[size_t(k)] = stamp_;
+                queried_.push_back(uint32_t(k));
+            }
+        std::sort(queried_.begin(), queried_.end());  // pre-order: a parent before its children
+        for (uint32_t k : queried_) {
+            if (fr->needs_no_test(k)) {
                 tickets_.push_back(kNoTicket);
                 continue;
             }
-            const Aabb q = fr->query_box(p);
+            const Aabb q = fr->query_box(k);
             tickets_.push_back(
-                renderer_.query_boxes(f, std::span<const Aabb>(&q, 1), QueryKind::AnySamples));
+                renderer_.query_boxes(f, std::span<const Aabb>(&q, 1), QueryKind::SamplesPassed));
         }
     } else {
         // Transparent parts: visible when a fragment passes the opaque depth (they never write
@@ -116,9 +128,19 @@ void VisibilityOracle::compute(const FrameContext& f, std::span<const uint32_t> 
 void VisibilityOracle::compute_box_bound(Frame& fr, std::span<const uint32_t> candidates,
                                          std::vector<uint32_t>& visible) {
     id_pass(fr.context(), candidates, true, &fr);
-    for (size_t k = 0; k < queried_.size(); ++k)
+    // pass = own box passes and the parent's did (queried_ is in pre-order, so a parent's
+    // answer is known before its children's); a new stamp marks the passing nodes.
+    new_stamp();
+    const Scene& s = renderer_.scene();
+    for (size_t k = 0; k < queried_.size(); ++k) {
+        const uint32_t node = queried_[k];
+        const int32_t parent = s.parent[node];
+        if (parent >= 0 && seen_stamp_[size_t(parent)] != stamp_) continue;
         if (tickets_[k] == kNoTicket || renderer_.query_result(tickets_[k]) > 0)
-            visible.push_back(queried_[k]);
+            seen_stamp_[node] = stamp_;
+    }
+    for (uint32_t p : candidates)
+        if (seen_stamp_[p] == stamp_) visible.push_back(p);
 }
 
 namespace {

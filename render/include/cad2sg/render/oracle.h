@@ -35,11 +35,13 @@ class VisibilityOracle {
                  std::vector<uint32_t>& visible);
 
     /// The box bound (`--cull oracle:box`): appends the parts of `candidates` whose query box
-    /// (Frame::query_box, the inflated box every query-based method tests) shows a sample in
-    /// front of the frame's FINAL opaque depth, or that need no test (Frame::needs_no_test:
-    /// a box that holds the eye or crosses the near plane). No conservative method that tests
-    /// a part by its box, whatever depth it tests against, can draw fewer parts; the gap
-    /// between this set and compute()'s is what boxes cost. Waits for the GL.
+    /// (Frame::query_box, the inflated box every query-based method tests) and the query
+    /// boxes of all its ancestors show a sample in front of the frame's FINAL opaque depth
+    /// (a box that holds the eye or crosses the near plane passes, Frame::needs_no_test).
+    /// A hierarchical walk that tests these boxes against the depth of the parts drawn so far
+    /// (a subset of the final depth) finds each of them visible too, so no such method draws
+    /// fewer parts; the gap between this set and compute()'s is what boxes cost. Hi-Z's
+    /// octant refinement tests pieces of boxes and can go below it. Waits for the GL.
     void compute_box_bound(Frame& fr, std::span<const uint32_t> candidates,
                            std::vector<uint32_t>& visible);
 
