@@ -222,8 +222,9 @@ Design make_f1anim(double scale, uint64_t seed) {
         };
         const glm::dvec2 p = pt(t), q = pt(t + 1e-4);
         const double heading = std::atan2(q.y - p.y, q.x - p.x);
-        // Car centre (x ~ 2,500 mm) on the path.
-        return translate(p.x, p.y, 0) * rotate_z(heading) * translate(-2500, 0, 0);
+        // Car centre (x ~ 2,500 mm) on the path, nose first: the nose is at the car's x = 0
+        // and its rear at x ~ 5,000, so the car's -x axis turns onto the heading.
+        return translate(p.x, p.y, 0) * rotate_z(heading + M_PI) * translate(-2500, 0, 0);
     };
     const uint32_t p_ground = d.add_part(part("ground", Rgb{0.30, 0.32, 0.30}, {box(2.6 * A, 1.2 * A, 100, translate(-1.3 * A, -0.6 * A, -100))}));
     const uint32_t p_obst = d.add_part(part("obstacle", Rgb{0.9, 0.5, 0.1}, {cylinder(6000, 3000)}));

@@ -188,6 +188,17 @@ TEST(SamplesF1Anim, WritesPerFrameTransformsOfTheThreeCars) {
     // The cars move: frame 0 and frame N/2 differ in translation.
     const auto& m = j["tracks"][0]["matrices"];
     EXPECT_NE(m[0][12].get<double>(), m[frames / 2][12].get<double>());
+    // ... nose first: a car's nose is at its local x = 0 and its rear wing at x ~ 5 m, so
+    // the local -x axis (column 0 negated; column-major) points the way the car moves.
+    for (const auto& t : j["tracks"]) {
+        const auto& mt = t["matrices"];
+        for (size_t f = 0; f + 1 < frames; ++f) {
+            const double mx = mt[f + 1][12].get<double>() - mt[f][12].get<double>();
+            const double my = mt[f + 1][13].get<double>() - mt[f][13].get<double>();
+            const double nx = -mt[f][0].get<double>(), ny = -mt[f][1].get<double>();
+            ASSERT_GT(mx * nx + my * ny, 0.0) << t["name"] << " frame " << f;
+        }
+    }
 }
 
 TEST(SamplesHardcases, SpansTwelveOrdersOfMagnitude) {
