@@ -4,7 +4,7 @@
 # ratios come from the same run on the same (shared, noisy) machine. COMPARE=1 adds
 # --compare-to none (reference image, tie-aware pixel diff, oracle wasted/missed parts).
 # Usage: bench/occlusion_tables.sh CAD2SG_BINARY OUTDIR [FRAMES] [TABLES] [WARMUP]
-#   TABLES: a subset of "t41 t52 t62 tchc tfree tauto t62anim thiz" (default t41 t52 t62). tchc: picker and bigcity,
+#   TABLES: a subset of "t41 t52 t62 tchc tfree tauto t62anim thiz t52h t62h t62animh" (default t41 t52 t62). tchc: picker and bigcity,
 #   odt / oq:0 / vfc / oracle against chc++ and hiz; tfree: bigcity seen from straight above
 #   (little occluded: the oracle finds 43 % of the parts visible) and synthetic:parts:60 (nothing
 #   occluded), odt / chc++ / hiz / auto against vfc. Samples are generated at --scale 1 into
@@ -16,15 +16,25 @@
 #   thiz: two-phase Hi-Z's pyramid paths (hiz = the faster one for this GL, hiz:gpu = compute
 #   shader, hiz:readback = CPU) against odt, vfc and the oracle on picker orbit, bigcity walk
 #   and synthetic:parts:60 (nothing occluded) - issue 12's "hiz >= 1.2x odt" row.
+#   t52h t62h t62animh: the same tables on the heavy samples, at the thesis's triangle budgets
+#   (`samples --detail`, docs/samples.md: f1 9 -> 0.72 M, city 20 -> 4.0 M, picker 2 ->
+#   10.8 M, f1anim 9 -> 2.2 M; boombox and bigcity as designed), with the box bound
+#   (`oracle:box`: the parts whose query box shows against the final depth) beside the oracle;
+#   t62animh adds a chase camera behind the first car (`--path follow`).
 #   WARMUP: bench --warmup (default auto).
 set -euo pipefail
 B=${1:?cad2sg binary}; OUT=${2:?output dir}; FRAMES=${3:-40}; TABLES=${4:-"t41 t52 t62"}; WARMUP=${5:-auto}
 mkdir -p "$OUT"; cd "$OUT"
-gen() {
-  [ -f "$1.glb" ] && return
-  [ -f "$1.step" ] || "$B" samples "$1" --scale 1 -o "$1.step" --no-progress
-  "$B" convert "$1.step" -o "$1.glb" > /dev/null
+gen() {  # NAME [DETAIL]: NAME.glb (detail 1) or NAME-dDETAIL.glb
+  local d=${2:-1} f=$1; [ "$d" = 1 ] || f=$1-d$d
+  [ -f "$f.glb" ] && return
+  [ -f "$f.step" ] || "$B" samples "$1" --scale 1 --detail "$d" -o "$f.step" --no-progress
+  "$B" convert "$f.step" -o "$f.glb" > /dev/null
 }
+heavy() {  # the thesis's triangle budget for a sample (docs/samples.md)
+  case $1 in f1|f1anim) echo 9 ;; city) echo 20 ;; picker) echo 2 ;; *) echo 1 ;; esac
+}
+hfile() { local d; d=$(heavy "$1"); if [ "$d" = 1 ]; then echo "$1.glb"; else echo "$1-d$d.glb"; fi; }
 run() {  # name file path size culls...
   local name=$1 file=$2 path=$3 size=$4; shift 4
   local args=()
@@ -77,9 +87,9 @@ for t in $TABLES; do
       # nothing occluded: a flat field of parts seen from above (synthetic, no file)
       run tfree_parts synthetic:parts:60 orbit 800x600 vfc vfc,odt vfc,chc++ vfc,chc++:sync vfc,hiz vfc,auto vfc,oracle ;;
     tauto)  # auto against the best fixed mode (issue 15): every side of auto and chc++
-      for s in picker bigcity f1anim; do
+      for s in picker city bigcity f1anim; do
         gen $s
-        p=orbit; [ $s = bigcity ] && p=walk
+        p=orbit; [ $s = bigcity ] || [ $s = city ] && p=walk
         run tauto_$s $s.glb $p 800x600 vfc vfc,odt vfc,hiz vfc,chc++ vfc,auto
       done
       top_path
@@ -92,6 +102,23 @@ for t in $TABLES; do
         run thiz_$s $s.glb $p 800x600 vfc,odt vfc,hiz vfc,hiz:gpu vfc,hiz:readback vfc vfc,oracle
       done
       run thiz_parts synthetic:parts:60 orbit 800x600 vfc vfc,odt vfc,hiz vfc,hiz:gpu vfc,hiz:readback vfc,oracle ;;
+    t52h)  # Tables 5.2-5.5 on the heavy samples
+      for s in picker f1 city; do
+        gen $s "$(heavy $s)"
+        p=orbit; [ $s = city ] && p=walk
+        run t52h_$s "$(hfile $s)" $p 1140x755 vfc vfc,oq vfc,odt vfc,chc++ vfc,hiz vfc,oracle:box vfc,oracle
+      done ;;
+    t62h)  # Table 6.2 on the heavy samples
+      for s in boombox f1 picker bigcity; do
+        gen $s "$(heavy $s)"
+        p=orbit; [ $s = bigcity ] && p=walk
+        run t62h_$s "$(hfile $s)" $p 800x600 vfc vfc,oq vfc,odt vfc,chc++ vfc,hiz vfc,oracle:box vfc,oracle
+      done ;;
+    t62animh)  # Table 6.2's F1 Animation row on the heavy f1anim: the orbit (the whole track in
+      # view, the cars ~15 px long) and a chase camera behind car 1 (--path follow)
+      gen f1anim "$(heavy f1anim)"
+      run t62animh_f1anim "$(hfile f1anim)" orbit 800x600 vfc vfc,oq vfc,odt vfc,chc++ vfc,hiz vfc,auto vfc,oracle:box vfc,oracle
+      run t62animh_follow "$(hfile f1anim)" follow 800x600 vfc vfc,oq vfc,odt vfc,chc++ vfc,hiz vfc,auto vfc,oracle:box vfc,oracle ;;
     t62anim)  # Table 6.2, F1 Animation row: f1anim plays its animation (in the glb)
       gen f1anim
       run t62anim_f1anim f1anim.glb orbit 800x600 vfc vfc,oq vfc,odt vfc,auto ;;

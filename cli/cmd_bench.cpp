@@ -142,8 +142,13 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
     Animation file_anim;
     Scene s = load_render_scene(a.file, a.opt, cmd, &file_anim);
     const Aabb bounds = s.empty() ? Aabb{} : s.world_bounds[0];
+    // `follow[:N]`: a chase camera behind the node of the animation's track N (default 0),
+    // set up once the animation is known (below); the path itself is then unused.
+    const bool follow = a.path == "follow" || a.path.rfind("follow:", 0) == 0;
     const render::CameraPath path =
-        render::CameraPath::from_spec(a.path, bounds, resolve_up(a.up, s));
+        render::CameraPath::from_spec(follow ? "orbit" : a.path, bounds, resolve_up(a.up, s));
+    if (follow && !a.save_path.empty())
+        throw UsageError("--save-path: a --path follow camera has no keyframes to save");
     if (!a.save_path.empty()) {
         nlohmann::json pj = nlohmann::json::parse(path.to_json());
         write_json(a.save_path, pj);
@@ -159,6 +164,20 @@ int run_bench_cmd(BenchArgs& a, CLI::App& cmd) {
                          a.animation.empty() ? "; --no-animation for the static scene" : "");
     }
     bo.animation_fps = a.animation_fps;
+    if (follow) {
+        if (!anim || anim->tracks.empty())
+            throw UsageError(fmt::format("--path {}: {} has no animation to follow", a.path, a.file));
+        size_t track = 0;
+        if (a.path.size() > 7) {
+            const std::string n = a.path.substr(7);
+            if (n.empty() || n.size() > 6 || n.find_first_not_of("0123456789") != std::string::npos ||
+                std::stoul(n) >= anim->tracks.size())
+                throw UsageError(fmt::format("--path {}: the track must be 0..{}", a.path, anim->tracks.size() - 1));
+            track = std::stoul(n);
+        }
+        bo.follow_node = int64_t(anim->tracks[track].node);
+        bo.follow_up = resolve_up(a.up, s);
+    }
     // RenderError: main, 4
     const render::BenchResult r = anim ? render::run_bench(s, path, bo, *anim) : render::run_bench(s, path, bo);
     const SceneStats st = compute_stats(s);
@@ -253,7 +272,8 @@ const bool registered = register_command(
         auto a = std::make_shared<BenchArgs>();
         cmd.add_option("FILE", a->file, "Scene file (STEP, IGES, OBJ, glTF) or synthetic:parts[:N]|city[:N]|tree[:N]")
             ->required();
-        cmd.add_option("--path", a->path, "Camera path: orbit, zoom, walk or a keyframe .json file")
+        cmd.add_option("--path", a->path, "Camera path: orbit, zoom, walk, a keyframe .json file, or follow[:N] (a chase camera behind the node of "
+                       "the animation's track N, default 0)")
             ->capture_default_str();
         cmd.add_option("--frames", a->frames, "Frames along the path (1..100000)")->capture_default_str();
         cmd.add_option("--cull", a->culls,

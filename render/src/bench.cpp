@@ -122,6 +122,33 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
         if (reference) reference->scene_moved(roots, anc);
     };
 
+    // `--path follow`: the chase camera's node frame. Its forward direction (in its own frame)
+    // is the way its origin moves at time 0; its radius and box centre are taken at frame 0.
+    glm::dvec3 follow_forward(1.0, 0.0, 0.0), follow_center(0.0);
+    double follow_radius = 1.0;
+    const bool follow = opt.follow_node >= 0;
+    if (follow) {
+        if (!updater) throw UsageError("--path follow needs an animation (the scene does not move)");
+        if (size_t(opt.follow_node) >= s.node_count())
+            throw UsageError(fmt::format("--path follow: node {} is not in the scene", opt.follow_node));
+        const uint32_t node = uint32_t(opt.follow_node);
+        pose(0);
+        const glm::dmat4 w0 = s.world[node];
+        const Aabb b0 = s.world_bounds[node];
+        const glm::dvec3 c0 = b0.empty() ? glm::dvec3(w0[3]) : 0.5 * (b0.min + b0.max);
+        follow_radius = b0.empty() ? 1.0 : 0.5 * glm::length(b0.max - b0.min);
+        follow_center = glm::dvec3(glm::inverse(w0) * glm::dvec4(c0, 1.0));
+        // The tangent at time 0: the origin's motion over 1/1000 of the loop (a chord over
+        // path frames would cut the corners of a curved track).
+        const double dt = std::max(anim->period(), 1e-3) * 1e-3;
+        anim->apply(dt, *updater);
+        (void)updater->update();
+        const glm::dvec3 d = glm::dvec3(s.world[node][3]) - glm::dvec3(w0[3]);
+        if (glm::length(d) > 0.0 && std::isfinite(glm::length(d)))
+            follow_forward = glm::normalize(glm::inverse(glm::dmat3(w0)) * d);
+        pose(0);
+    }
+
     // Renders frame `fi` with configuration `c`; returns its stats (wall time to glFinish,
     // less the oracle's id pass, which is timed apart).
     auto render_one = [&](Config& c, const FrameContext& fc) {
@@ -138,7 +165,11 @@ BenchResult bench_impl(const Scene& s, Scene* moving, const Animation* anim, con
     auto frame_context = [&](int fi) {
         pose(fi);
         // Near fitted to the nearest part (camera.h); the scene moves with pose(fi).
-        const Camera cam = with_clip_planes(path.frame(fi, opt.frames), s);
+        const Camera cam = with_clip_planes(
+            follow ? chase_camera(s.world[size_t(opt.follow_node)], follow_forward, follow_center, follow_radius,
+                                  opt.follow_up)
+                   : path.frame(fi, opt.frames),
+            s);
         FrameContext fc = FrameContext::make(s, cam, opt.width, opt.height);
         fc.frame = fi;
         return fc;

@@ -249,4 +249,23 @@ CameraPath CameraPath::from_spec(const std::string& spec, const Aabb& bounds, co
     throw UsageError(fmt::format("--path {}: expected orbit, zoom, walk or a .json keyframe file", spec));
 }
 
+Camera chase_camera(const glm::dmat4& world, const glm::dvec3& local_forward, const glm::dvec3& center_local,
+                    double radius, const glm::dvec3& up, double fov_y_deg) {
+    const glm::dvec3 u = glm::length(up) > 0.0 ? glm::normalize(up) : glm::dvec3(0.0, 1.0, 0.0);
+    const glm::dvec3 c = glm::dvec3(world * glm::dvec4(center_local, 1.0));
+    glm::dvec3 f = glm::dmat3(world) * local_forward;
+    f -= glm::dot(f, u) * u;  // flattened: the camera does not pitch with the node
+    if (!(glm::length(f) > 1e-12)) {  // moving straight along up (or no motion): any side
+        f = std::abs(u.x) < 0.9 ? glm::cross(u, glm::dvec3(1.0, 0.0, 0.0)) : glm::cross(u, glm::dvec3(0.0, 0.0, 1.0));
+    }
+    f = glm::normalize(f);
+    const double r = std::isfinite(radius) && radius > 0.0 ? radius : 1.0;
+    Camera cam;
+    cam.eye = c - 2.5 * r * f + 0.9 * r * u;
+    cam.target = c + r * f;
+    cam.up = u;
+    cam.fov_y_deg = fov_y_deg;
+    return cam;
+}
+
 }  // namespace cad2sg::render

@@ -3,6 +3,8 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <cmath>
+
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/render/camera_path.h"
 #include "cad2sg/render/cull.h"
@@ -215,6 +217,31 @@ TEST(CameraPath, OrbitKeepsTheWholeSceneInView) {
         vfc.cull(f, v, cc);
         EXPECT_EQ(v.size(), 64u) << "frame " << k;
     }
+}
+
+// bench --path follow: the chase camera rides with the node - behind it along its (flattened)
+// direction of travel, above it, looking ahead - whatever the node's rotation and pitch.
+TEST(CameraPath, ChaseCameraStaysBehindAndAboveTheMovingNode) {
+    const glm::dvec3 up(0, 0, 1), fwd_local(-1, 0, 0), centre_local(2.5, 0, 0);
+    for (double yaw : {0.0, 0.7, 2.0, -2.9}) {
+        for (double pitch : {0.0, 0.3}) {
+            glm::dmat4 w = glm::translate(glm::dmat4(1.0), glm::dvec3(100, -40, 3));
+            w = glm::rotate(w, yaw, up);
+            w = glm::rotate(w, pitch, glm::dvec3(0, 1, 0));
+            const Camera c = chase_camera(w, fwd_local, centre_local, 2.0, up);
+            const glm::dvec3 centre(w * glm::dvec4(centre_local, 1.0));
+            glm::dvec3 f = glm::dmat3(w) * fwd_local;
+            f = glm::normalize(f - glm::dot(f, up) * up);
+            EXPECT_NEAR(glm::dot(centre - c.eye, f), 5.0, 1e-9) << yaw;   // 2.5 radii behind
+            EXPECT_NEAR(glm::dot(c.eye - centre, up), 1.8, 1e-9) << yaw;  // 0.9 radii above
+            EXPECT_NEAR(glm::length(c.target - (centre + 2.0 * f)), 0.0, 1e-9) << yaw;
+            EXPECT_EQ(c.up, up);
+        }
+    }
+    // Moving straight up (nothing left after flattening) or a bad radius: still a camera.
+    const Camera v = chase_camera(glm::dmat4(1.0), up, glm::dvec3(0), std::nan(""), up);
+    EXPECT_TRUE(std::isfinite(v.eye.x) && std::isfinite(v.eye.y) && std::isfinite(v.eye.z));
+    EXPECT_GT(glm::length(v.target - v.eye), 0.0);
 }
 
 TEST(CameraPath, ZoomEndsWithPartsOutsideTheFrustum) {

@@ -14,6 +14,10 @@ add_test(NAME moving_f1anim_play
                  vfc vfc,backface vfc,oq vfc,odt vfc,oq,tc vfc,chc++ vfc,chc++:sync vfc,hiz)
 set_tests_properties(moving_f1anim_play PROPERTIES LABELS "e2e;render;moving" TIMEOUT 300
                      FIXTURES_REQUIRED moving_f1anim)
+add_test(NAME moving_f1anim_follow
+         COMMAND ${PYTHON3} ${_mv_py} follow $<TARGET_FILE:cad2sg> ${_mv_out}/f1anim.step ${_mv_out}/follow)
+set_tests_properties(moving_f1anim_follow PROPERTIES LABELS "e2e;render;moving" TIMEOUT 180
+                     FIXTURES_REQUIRED moving_f1anim)
 add_test(NAME moving_f1anim_static
          COMMAND ${PYTHON3} ${_mv_py} static $<TARGET_FILE:cad2sg> ${_mv_out}/f1anim.step ${_mv_out}/static)
 set_tests_properties(moving_f1anim_static PROPERTIES LABELS "e2e;render;moving" TIMEOUT 180

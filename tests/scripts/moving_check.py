@@ -98,12 +98,43 @@ def cmd_static(cad2sg, inp, out):
     print("static scene: 0 nodes updated; broken animation refused with exit 2")
 
 
+def cmd_follow(cad2sg, inp, out):
+    """--path follow: the chase camera keeps the first car (a third of the parts but the ground
+    and the two obstacles) in the frustum on every
+    frame and not the whole scene; odt and chc++ stay pixel-identical to none; a static scene
+    or a track that does not exist is a usage error (64) naming the problem."""
+    os.makedirs(out, exist_ok=True)
+    extra = ["--path", "follow", "--frames", "6", "--size", "128x96", "--warmup", "0", "--compare-to", "none"]
+    for c in ["none", "vfc", "vfc,odt", "vfc,chc++"]:
+        extra += ["--cull", c]
+    j, _ = bench(cad2sg, inp, os.path.join(out, "follow.json"), extra)
+    runs = {r["cull"]: r for r in j["runs"]}
+    parts = j["scene"]["parts"]
+    car = (parts - 3) // 3
+    for f in runs["vfc"]["per_frame"]:
+        if not car <= f["parts"] < parts:
+            fail(f"follow frame {f['frame']}: vfc drew {f['parts']} of {parts} parts (expected the car, not all)")
+    for name in ["vfc,odt", "vfc,chc++"]:
+        if runs[name]["diff_pixels"]["max"] != 0:
+            fail(f"{name} differs from --cull none on the follow path")
+    for args, needle in [(["--path", "follow", "--no-animation"], "no animation to follow"),
+                         (["--path", "follow:3"], "track must be 0..2")]:
+        cmd = [cad2sg, "bench", inp, "--frames", "2", "--size", "64x48"] + args
+        code, so, se = run(cmd)
+        if code != 64 or needle not in se:
+            fail(f"{' '.join(args)}: exit {code}, stderr {se!r}")
+    print(f"follow: the car in view on every frame ({runs['vfc']['parts']['mean']:.0f} of {parts} parts in the "
+          f"frustum), odt and chc++ pixel-identical; no animation / bad track refused with 64")
+
+
 if __name__ == "__main__":
     a = sys.argv[1:]
     if a and a[0] == "gen" and len(a) == 3:
         cmd_gen(a[1], a[2])
     elif a and a[0] == "play" and len(a) >= 7:
         cmd_play(a[1], a[2], a[3], a[4], a[5], a[6:])
+    elif a and a[0] == "follow" and len(a) == 4:
+        cmd_follow(a[1], a[2], a[3])
     elif a and a[0] == "static" and len(a) == 4:
         cmd_static(a[1], a[2], a[3])
     else:

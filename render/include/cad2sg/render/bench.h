@@ -45,6 +45,10 @@ struct BenchOptions {
     /// Frames per second at which an animation is played (frame i shows time i / fps);
     /// 0 = the animation's own rate (30 when it has none).
     double animation_fps = 0.0;
+    /// >= 0: the camera chases this (animated) node instead of following the path
+    /// (chase_camera; `--path follow`), with `follow_up` as up. Needs an animation.
+    int64_t follow_node = -1;
+    glm::dvec3 follow_up{0.0, 1.0, 0.0};
     /// Called after every timed round with (rounds done, rounds in all); may be empty.
     std::function<void(int, int)> progress;
 };

@@ -51,4 +51,14 @@ private:
     std::vector<double> times_;  ///< strictly increasing parameter per key
 };
 
+/// A chase camera rigidly attached to a moving node (`bench --path follow`): `world` is the
+/// node's world matrix this frame, `local_forward` the direction it moves in its own frame,
+/// `center_local` its box centre in its own frame and `radius` its size (metres). The eye sits
+/// 2.5 radii behind the centre along the forward direction (flattened against `up`) and 0.9
+/// radii above it, looking one radius ahead: the node fills about a third of the view and what
+/// it drives towards is in front of it (the thesis's F1 Animation, 6.5, follows its cars).
+[[nodiscard]] Camera chase_camera(const glm::dmat4& world, const glm::dvec3& local_forward,
+                                  const glm::dvec3& center_local, double radius, const glm::dvec3& up,
+                                  double fov_y_deg = 50.0);
+
 }  // namespace cad2sg::render
