@@ -106,7 +106,8 @@ for t in $TABLES; do
       for s in picker f1 city; do
         gen $s "$(heavy $s)"
         p=orbit; [ $s = city ] && p=walk
-        run t52h_$s "$(hfile $s)" $p 1140x755 vfc vfc,oq vfc,odt vfc,chc++ vfc,hiz vfc,oracle:box vfc,oracle
+        run t52h_$s "$(hfile $s)" $p 1140x755 vfc vfc,oq vfc,oq,om vfc,oq,sdb vfc,oq,om,sdb vfc,oq,tc \
+          vfc,oq,om,sdb,tc:aggressive vfc,odt vfc,chc++ vfc,hiz vfc,oracle:box vfc,oracle
       done ;;
     t62h)  # Table 6.2 on the heavy samples
       for s in boombox f1 picker bigcity; do
