@@ -102,15 +102,44 @@ Verdict Frame::avoid(uint32_t node) {
     return Verdict::Unknown;
 }
 
+bool Frame::query_obb(uint32_t node, OrientedBox& out) const {
+    const Scene& s = scene();
+    if (!inflate_query_obb(s.local_bounds[node], s.world[node], ctx_->camera.eye, (*origin_spread_)[node],
+                           ctx_->camera.fov_y_deg, ctx_->height, out))
+        return false;
+    const Aabb q = query_box(node);
+    const glm::dvec3 a = q.max - q.min, o = out.local.max - out.local.min;
+    const double obb_volume = o.x * o.y * o.z * std::abs(glm::determinant(glm::dmat3(out.world)));
+    return obb_volume < kObbVolumeShare * (a.x * a.y * a.z);
+}
+
 TestTicket Frame::issue_test(uint32_t node) {
     ++stats_->queries;
+    if (test_->supports_oriented()) {
+        group_obbs_.resize(1);
+        if (query_obb(node, group_obbs_[0])) return test_->issue_oriented(*this, group_obbs_);
+    }
     return test_->issue(*this, query_box(node));
 }
 
 TestTicket Frame::issue_test_group(std::span<const uint32_t> nodes) {
+    ++stats_->queries;
+    if (test_->supports_oriented()) {
+        group_obbs_.clear();
+        bool any = false;
+        for (uint32_t n : nodes) {
+            OrientedBox ob;
+            if (query_obb(n, ob)) {
+                any = true;
+                group_obbs_.push_back(ob);
+            } else {
+                group_obbs_.push_back(OrientedBox{query_box(n), glm::dmat4(1.0)});
+            }
+        }
+        if (any) return test_->issue_oriented(*this, group_obbs_);
+    }
     group_boxes_.clear();
     for (uint32_t n : nodes) group_boxes_.push_back(query_box(n));
-    ++stats_->queries;
     return test_->issue_group(*this, group_boxes_);
 }
 
@@ -226,6 +255,10 @@ public:
     bool supports_groups() const override { return true; }
     TestTicket issue_group(Frame& fr, std::span<const Aabb> boxes) override {
         return fr.renderer()->query_boxes(fr.context(), boxes, kind_);
+    }
+    bool supports_oriented() const override { return true; }
+    TestTicket issue_oriented(Frame& fr, std::span<const OrientedBox> boxes) override {
+        return fr.renderer()->query_oriented_boxes(fr.context(), boxes, kind_);
     }
     bool ready(Frame& fr, TestTicket t) override { return fr.renderer()->query_ready(t); }
     bool visible(Frame& fr, TestTicket t) override {

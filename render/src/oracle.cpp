@@ -82,6 +82,12 @@ void VisibilityOracle::id_pass(const FrameContext& f, std::span<const uint32_t> 
                 tickets_.push_back(kNoTicket);
                 continue;
             }
+            OrientedBox ob;  // the box the query methods draw: oriented where that is tighter
+            if (fr->query_obb(k, ob)) {
+                tickets_.push_back(
+                    renderer_.query_oriented_boxes(f, std::span<const OrientedBox>(&ob, 1), QueryKind::SamplesPassed));
+                continue;
+            }
             const Aabb q = fr->query_box(k);
             tickets_.push_back(
                 renderer_.query_boxes(f, std::span<const Aabb>(&q, 1), QueryKind::SamplesPassed));

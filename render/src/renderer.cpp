@@ -53,7 +53,8 @@ layout(location = 0) uniform mat4 u_view_rotation;
 layout(location = 1) uniform mat4 u_projection;
 layout(location = 2) uniform vec3 u_lo;
 layout(location = 3) uniform vec3 u_hi;
-void main() { gl_Position = u_projection * (u_view_rotation * vec4(mix(u_lo, u_hi, a_corner), 1.0)); }
+layout(location = 4) uniform mat4 u_frame;  // identity for world AABBs; camera-relative world matrix for oriented boxes
+void main() { gl_Position = u_projection * (u_view_rotation * (u_frame * vec4(mix(u_lo, u_hi, a_corner), 1.0))); }
 )";
 constexpr const char* kBoxFragmentShader = R"(#version 450 core
 void main() {}
@@ -159,6 +160,18 @@ struct SceneRenderer::Impl {
         glPolygonOffset(reversed ? 1.0f : -1.0f, reversed ? 4.0f : -4.0f);
         glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(view_rotation(f.camera))));
         glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(gl_projection(f)));
+        glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    }
+    /// An oriented box: its local corners under the camera-relative world matrix (translation
+    /// minus the eye in double, then float, as model_view does for the parts).
+    void draw_oriented_box(const FrameContext& f, const OrientedBox& b) {
+        glm::dmat4 w = b.world;
+        w[3] = glm::dvec4(glm::dvec3(w[3]) - f.camera.eye, 1.0);
+        glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(w)));
+        const glm::vec3 lo(b.local.min), hi(b.local.max);
+        glUniform3f(2, lo.x, lo.y, lo.z);
+        glUniform3f(3, hi.x, hi.y, hi.z);
+        glDrawElements(GL_TRIANGLES, 36, GL_UNSIGNED_INT, nullptr);
     }
     void draw_box(const FrameContext& f, const Aabb& b) {
         const glm::vec3 lo(b.min - f.camera.eye), hi(b.max - f.camera.eye);
@@ -413,6 +426,23 @@ QueryTicket SceneRenderer::query_boxes(const FrameContext& f, std::span<const Aa
     return t;
 }
 
+QueryTicket SceneRenderer::query_oriented_boxes(const FrameContext& f, std::span<const OrientedBox> boxes,
+                                                QueryKind kind) {
+    Impl& im = *impl_;
+    if (!im.box_program) im.build_box();
+    QueryTicket t = 0;
+    const GLuint q = im.next_query(kind == QueryKind::SamplesPassed ? 0 : 1, t);
+    im.begin_boxes(f);
+    const GLenum target = kind == QueryKind::SamplesPassed ? GL_SAMPLES_PASSED : GL_ANY_SAMPLES_PASSED_CONSERVATIVE;
+    glBeginQuery(target, q);
+    for (const OrientedBox& b : boxes) im.draw_oriented_box(f, b);
+    glEndQuery(target);
+    glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    im.end_boxes();
+    glDepthFunc(im.nearer(settings_.ties_to_last));
+    return t;
+}
+
 QueryTicket SceneRenderer::query_part(const FrameContext& f, uint32_t node) {
     Impl& im = *impl_;
     if (!im.id_program) im.id_program = Impl::link(detail::kMeshVertexShader, kIdFragmentShader);
@@ -601,14 +631,41 @@ void gl_finish() { glFinish(); }
 
 void bind_default_framebuffer() { glBindFramebuffer(GL_FRAMEBUFFER, 0); }
 
-Aabb inflate_query_box(const Aabb& box, const glm::dvec3& eye, double origin_spread, double fov_y_deg,
-                       int height_px) {
-    if (box.empty()) return box;
+namespace {
+/// inflate_query_box's delta for a world box.
+double query_box_delta(const Aabb& box, const glm::dvec3& eye, double origin_spread, double fov_y_deg, int height_px) {
     const glm::dvec3 far = glm::max(glm::abs(box.min - eye), glm::abs(box.max - eye));
     const double d = std::max({far.x, far.y, far.z});
     const double pixel = 2.0 * std::tan(glm::radians(fov_y_deg) * 0.5) / double(std::max(height_px, 1));
-    const double delta = std::ldexp(d + origin_spread, -16) + 0.5 * d * pixel;
+    return std::ldexp(d + origin_spread, -16) + 0.5 * d * pixel;
+}
+}  // namespace
+
+Aabb inflate_query_box(const Aabb& box, const glm::dvec3& eye, double origin_spread, double fov_y_deg,
+                       int height_px) {
+    if (box.empty()) return box;
+    const double delta = query_box_delta(box, eye, origin_spread, fov_y_deg, height_px);
     return Aabb{box.min - glm::dvec3(delta), box.max + glm::dvec3(delta)};
+}
+
+bool inflate_query_obb(const Aabb& local, const glm::dmat4& world, const glm::dvec3& eye, double origin_spread,
+                       double fov_y_deg, int height_px, OrientedBox& out) {
+    if (local.empty()) return false;
+    const glm::dmat3 lin(world);
+    const double det = glm::determinant(lin);
+    const double scale = std::max({glm::length(lin[0]), glm::length(lin[1]), glm::length(lin[2])});
+    // Nearly singular (a flattened node) or not finite: the inverse below would be meaningless.
+    if (!std::isfinite(det) || !(std::abs(det) > 1e-9 * scale * scale * scale)) return false;
+    const glm::dmat3 inv = glm::inverse(lin);
+    double frob2 = 0.0;
+    for (int c = 0; c < 3; ++c) frob2 += glm::dot(inv[c], inv[c]);
+    if (!std::isfinite(frob2)) return false;
+    const Aabb world_box = local.transformed(world);
+    const double delta = query_box_delta(world_box, eye, origin_spread, fov_y_deg, height_px);
+    const glm::dvec3 grow(delta * std::sqrt(frob2));
+    out.local = Aabb{local.min - grow, local.max + grow};
+    out.world = world;
+    return true;
 }
 
 }  // namespace cad2sg::render

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 #include <random>
 
 #include "cad2sg/graph/errors.h"
@@ -218,6 +219,42 @@ TEST_F(RunnerGl, ConservativeTechniquesArePixelIdenticalToNoCulling) {
             EXPECT_EQ(r.missed, 0u) << spec << (which ? " city" : " parts");
         }
     }
+}
+
+// Oriented query boxes (Frame::query_obb): a thin rod turned 45 degrees right behind a wall
+// turned the same way. The rod's world AABB is a 3.5 m square that shows around the narrow
+// wall; its own box under its world matrix does not. oq tests the oriented box: the rod is
+// culled, and the image is the one of --cull none.
+TEST_F(RunnerGl, OrientedQueryBoxHidesARotatedPartItsWorldBoxWouldNot) {
+    SceneBuilder b("obb");
+    const int wall = int(b.add_mesh(make_box_mesh({7.0, 0.8, 0.2})));
+    const int rod = int(b.add_mesh(make_box_mesh({5.0, 0.1, 0.1})));
+    const glm::dmat4 turn = glm::rotate(glm::dmat4(1.0), std::numbers::pi / 4.0, glm::dvec3(0, 0, 1));
+    b.add_node(0, NodeKind::Geometry, "wall", turn, wall);
+    const uint32_t rod_node =
+        b.add_node(0, NodeKind::Geometry, "rod", glm::translate(glm::dmat4(1.0), glm::dvec3(0, 0, -1)) * turn, rod);
+    const Scene s = b.build("synthetic:obb");
+    Camera cam;
+    cam.eye = {0, 0, 10};
+    cam.target = {0, 0, 0};
+    cam.up = {0, 1, 0};
+    cam.fov_y_deg = 40;
+    cam = with_clip_planes(cam, s.world_bounds[0]);
+    SceneRenderer r(s);
+    Framebuffer fb(160, 120);
+    fb.bind();
+    FrameContext f = FrameContext::make(s, cam, 160, 120);
+    FrameRunner oq(s, &r, "vfc,oq");
+    const FrameStats st = oq.run(f);
+    EXPECT_EQ(st.parts_drawn, 1u);  // the wall only
+    EXPECT_GE(st.queries_occluded, 1u);
+    // The rod's world AABB, tested against the same depth (the wall drawn), shows.
+    const Aabb q = inflate_query_box(s.world_bounds[rod_node], cam.eye, 0.0, cam.fov_y_deg, 120);
+    const QueryTicket t = r.query_boxes(f, std::span<const Aabb>(&q, 1), QueryKind::SamplesPassed);
+    EXPECT_GT(r.query_result(t), 0u);
+    const ExactnessReport e = compare_with_none(s, "vfc,oq", {cam}, 160, 120);
+    EXPECT_EQ(e.diff, 0);
+    EXPECT_EQ(e.missed, 0u);
 }
 
 TEST_F(RunnerGl, QueriesCullSomethingOnAnOccludedScene) {

@@ -31,6 +31,16 @@
 
 namespace cad2sg::render {
 
+/// A query box in a node's own frame: `local` carried into the world by the affine `world`
+/// (a node's own box under its world matrix: tighter than its world AABB when the node is
+/// rotated, the "tight bounds" of Mattausch et al. 2008). An axis-aligned box is
+/// {box, identity}.
+struct OrientedBox {
+    Aabb local;
+    glm::dmat4 world{1.0};
+};
+
+
 /// What every stage sees of the frame being culled.
 struct FrameContext {
     const Scene* scene = nullptr;

@@ -63,6 +63,15 @@ public:
         (void)boxes;
         return 0;
     }
+    /// True when the test can draw oriented boxes (hardware queries): Frame then hands it a
+    /// node's oriented box where that is tighter than its world AABB (Frame::query_obb).
+    [[nodiscard]] virtual bool supports_oriented() const { return false; }
+    /// One test over `boxes` (one box or a multiquery), when supports_oriented().
+    [[nodiscard]] virtual TestTicket issue_oriented(Frame& fr, std::span<const OrientedBox> boxes) {
+        (void)fr;
+        (void)boxes;
+        return 0;
+    }
     /// True when visible() would not wait (asynchronous queries).
     [[nodiscard]] virtual bool ready(Frame& fr, TestTicket t) {
         (void)fr;
@@ -182,6 +191,11 @@ public:
     void report(uint32_t node, bool visible, bool tested);
     /// The query box of `node` (inflated) for this frame's camera.
     [[nodiscard]] Aabb query_box(uint32_t node) const;
+    /// The node's own box under its world matrix, inflated (inflate_query_obb), when that has
+    /// under kObbVolumeShare of the volume of query_box (a rotated node); false otherwise
+    /// (axis-aligned nodes keep their world AABB, and their results do not change).
+    [[nodiscard]] bool query_obb(uint32_t node, OrientedBox& out) const;
+    static constexpr double kObbVolumeShare = 0.8;
 
 private:
     friend class FrameRunner;
@@ -199,6 +213,7 @@ private:
     uint32_t stamp_ = 0;
     std::vector<uint32_t> pending_, drawn_;
     std::vector<Aabb> group_boxes_;
+    std::vector<OrientedBox> group_obbs_;
 };
 
 /// What a technique's factory gets: the renderer (null when culling only) and settings.

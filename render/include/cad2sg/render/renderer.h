@@ -79,6 +79,7 @@ enum class QueryKind : uint8_t { SamplesPassed, AnySamples };
 /// A ticket for a query issued by SceneRenderer::query_boxes; valid until the next begin_frame.
 using QueryTicket = uint32_t;
 
+
 class SceneRenderer {
 public:
     /// Uploads every mesh of `s` (kept by reference: `s` must outlive the renderer).
@@ -109,6 +110,9 @@ public:
     /// test "nearer or equal" (GL_GEQUAL under reverse-Z, GL_LEQUAL otherwise) and face culling off, all under ONE query of `kind` (several boxes =
     /// a multiquery, Mattausch et al. 2008). Does not wait. Returns the ticket.
     QueryTicket query_boxes(const FrameContext& f, std::span<const Aabb> boxes, QueryKind kind);
+    /// query_boxes for oriented boxes (already inflated, see inflate_query_obb): each drawn as
+    /// its local box under its world matrix, camera-relative.
+    QueryTicket query_oriented_boxes(const FrameContext& f, std::span<const OrientedBox> boxes, QueryKind kind);
     /// True when the result of `t` can be read without waiting.
     [[nodiscard]] bool query_ready(QueryTicket t);
     /// The query's result (samples passed, or 0/1 for AnySamples); waits for the GL if needed.
@@ -180,5 +184,15 @@ void bind_default_framebuffer();
 /// Checked by the runner test QueryBoxes.InflationCoversEveryPixelOfThePart.
 [[nodiscard]] Aabb inflate_query_box(const Aabb& box, const glm::dvec3& eye, double origin_spread,
                                      double fov_y_deg, int height_px);
+/// The oriented query box of a node's own box `local` under its world matrix `world`, grown so
+/// that it holds every point within inflate_query_box's delta (taken for the world AABB of
+/// the oriented box) of the node's geometry: in the local frame by delta * ||L^-1||_F on each
+/// side (L = the linear part of `world`; the Frobenius norm bounds 1 / the smallest singular
+/// value, so a world offset of delta is at most that much in local units, whatever the
+/// scale or shear). Its corners are rounded like the part's vertices (a float matrix times a
+/// float point), so the same 2^-16 margin covers them. Returns false, and leaves `out`, when
+/// the box is empty or L is (nearly) singular or not finite: test the world AABB then.
+[[nodiscard]] bool inflate_query_obb(const Aabb& local, const glm::dmat4& world, const glm::dvec3& eye,
+                                     double origin_spread, double fov_y_deg, int height_px, OrientedBox& out);
 
 }  // namespace cad2sg::render
