@@ -482,6 +482,11 @@ uint64_t SceneRenderer::queries_issued() const { return impl_->queries_used; }
 
 uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const Aabb& box, int x0, int y0, int x1, int y1,
                                            std::vector<uint8_t>* mask) {
+    return stencil_box_pixels(f, OrientedBox{box, glm::dmat4(1.0)}, x0, y0, x1, y1, mask);
+}
+
+uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const OrientedBox& box, int x0, int y0, int x1,
+                                           int y1, std::vector<uint8_t>* mask) {
     Impl& im = *impl_;
     x0 = std::clamp(x0, 0, f.width);
     x1 = std::clamp(x1, 0, f.width);
@@ -499,7 +504,12 @@ uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const Aabb& bo
     glEnable(GL_STENCIL_TEST);
     glStencilFunc(GL_ALWAYS, 1, 0xff);
     glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);  // set where the box passes the depth test
-    im.draw_box(f, box);
+    if (box.world == glm::dmat4(1.0)) {
+        im.draw_box(f, box.local);  // a world AABB: exactly the query's drawing
+    } else {
+        im.draw_oriented_box(f, box);
+        glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    }
     glDisable(GL_STENCIL_TEST);
     im.end_boxes();
     glDisable(GL_SCISSOR_TEST);

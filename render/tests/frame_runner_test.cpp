@@ -434,7 +434,8 @@ TEST_F(RunnerGl, QueryBoxInflationCoversEveryPixelOfThePart) {
         fb.bind();
         const std::vector<Camera> cams = random_views(s, 40, 5);
         int64_t checked = 0, missing = 0;
-        std::vector<uint8_t> mask;
+        int64_t checked_obb = 0, missing_obb = 0;
+        std::vector<uint8_t> mask, mask_obb;
         std::vector<uint32_t> one(1);
         for (size_t k = 0; k < cams.size(); ++k) {
             const FrameContext f = FrameContext::make(s, cams[k], w, h);
@@ -452,6 +453,12 @@ TEST_F(RunnerGl, QueryBoxInflationCoversEveryPixelOfThePart) {
                 (void)r.end_frame(f);
                 const Image img = fb.read();
                 (void)r.stencil_box_pixels(f, q, 0, 0, w, h, &mask);
+                // The part's oriented query box (its own box under its world matrix; the parts
+                // are turned at random) must cover the same pixels.
+                OrientedBox ob;
+                const bool has_obb = inflate_query_obb(s.local_bounds[p], s.world[p], f.camera.eye, 0.0,
+                                                       f.camera.fov_y_deg, h, ob);
+                if (has_obb) (void)r.stencil_box_pixels(f, ob, 0, 0, w, h, &mask_obb);
                 for (int y = 0; y < h; ++y)
                     for (int x = 0; x < w; ++x) {
                         const size_t pi = (size_t(h - 1 - y) * size_t(w) + size_t(x)) * 4;  // img rows top-down
@@ -461,13 +468,21 @@ TEST_F(RunnerGl, QueryBoxInflationCoversEveryPixelOfThePart) {
                         if (!covered) continue;
                         ++checked;
                         if (!mask[size_t(y) * size_t(w) + size_t(x)]) ++missing;
+                        if (has_obb) {
+                            ++checked_obb;
+                            if (!mask_obb[size_t(y) * size_t(w) + size_t(x)]) ++missing_obb;
+                        }
                     }
             }
         }
         std::printf("offset %g: %lld covered pixels checked, %lld not under the query box\n", offset,
                     (long long)checked, (long long)missing);
+        std::printf("offset %g: %lld covered pixels checked, %lld not under the oriented query box\n", offset,
+                    (long long)checked_obb, (long long)missing_obb);
         EXPECT_GT(checked, 1000);
         EXPECT_EQ(missing, 0);
+        EXPECT_GT(checked_obb, 1000);
+        EXPECT_EQ(missing_obb, 0);
     }
 }
 

@@ -126,6 +126,9 @@ public:
     /// `mask`, if given, receives the rectangle's stencil (rows bottom to top, 0 or 1).
     [[nodiscard]] uint64_t stencil_box_pixels(const FrameContext& f, const Aabb& box, int x0, int y0, int x1,
                                               int y1, std::vector<uint8_t>* mask = nullptr);
+    /// The same for an oriented box, drawn as query_oriented_boxes draws it.
+    [[nodiscard]] uint64_t stencil_box_pixels(const FrameContext& f, const OrientedBox& box, int x0, int y0, int x1,
+                                              int y1, std::vector<uint8_t>* mask = nullptr);
     /// Reads the depth of window pixels [x, x+w) x [y, y+h) of the bound framebuffer as floats
     /// in [0,1], rows bottom to top (GL order), into `out` (w*h values). Waits for the GL.
     /// The values are the GL's: 1 = near plane, 0 = far / cleared when depth_reversed(); the
