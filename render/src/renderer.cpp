@@ -411,36 +411,38 @@ DrawCounts SceneRenderer::end_frame(const FrameContext& f) {
     return counts;
 }
 
-QueryTicket SceneRenderer::query_boxes(const FrameContext& f, std::span<const Aabb> boxes, QueryKind kind) {
-    Impl& im = *impl_;
+namespace {
+/// One query of `kind` around `draw_all()` (which draws the boxes) in the query-box state.
+template <class Impl, class DrawAll>
+QueryTicket box_query(Impl& im, const FrameContext& f, QueryKind kind, bool ties_to_last, DrawAll&& draw_all) {
     if (!im.box_program) im.build_box();
     QueryTicket t = 0;
     const GLuint q = im.next_query(kind == QueryKind::SamplesPassed ? 0 : 1, t);
     im.begin_boxes(f);
     const GLenum target = kind == QueryKind::SamplesPassed ? GL_SAMPLES_PASSED : GL_ANY_SAMPLES_PASSED_CONSERVATIVE;
     glBeginQuery(target, q);
-    for (const Aabb& b : boxes) im.draw_box(f, b);
+    draw_all();
     glEndQuery(target);
     im.end_boxes();
-    glDepthFunc(im.nearer(settings_.ties_to_last));
+    glDepthFunc(im.nearer(ties_to_last));
     return t;
+}
+}  // namespace
+
+QueryTicket SceneRenderer::query_boxes(const FrameContext& f, std::span<const Aabb> boxes, QueryKind kind) {
+    Impl& im = *impl_;
+    return box_query(im, f, kind, settings_.ties_to_last, [&] {
+        for (const Aabb& b : boxes) im.draw_box(f, b);
+    });
 }
 
 QueryTicket SceneRenderer::query_oriented_boxes(const FrameContext& f, std::span<const OrientedBox> boxes,
                                                 QueryKind kind) {
     Impl& im = *impl_;
-    if (!im.box_program) im.build_box();
-    QueryTicket t = 0;
-    const GLuint q = im.next_query(kind == QueryKind::SamplesPassed ? 0 : 1, t);
-    im.begin_boxes(f);
-    const GLenum target = kind == QueryKind::SamplesPassed ? GL_SAMPLES_PASSED : GL_ANY_SAMPLES_PASSED_CONSERVATIVE;
-    glBeginQuery(target, q);
-    for (const OrientedBox& b : boxes) im.draw_oriented_box(f, b);
-    glEndQuery(target);
-    glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
-    im.end_boxes();
-    glDepthFunc(im.nearer(settings_.ties_to_last));
-    return t;
+    return box_query(im, f, kind, settings_.ties_to_last, [&] {
+        for (const OrientedBox& b : boxes) im.draw_oriented_box(f, b);
+        glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    });
 }
 
 QueryTicket SceneRenderer::query_part(const FrameContext& f, uint32_t node) {
