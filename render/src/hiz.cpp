@@ -14,7 +14,9 @@
 //          against the farthest depth over their screen rectangles): a node behind it is
 //          skipped with its subtree; a visible part not drawn yet is drawn and joins next
 //          frame's set. After every max(24, phase-1 parts / 3) parts drawn in phase 2 the
-//          pyramid is rebuilt (cold start, camera jumps). `hiz:readback` walks the hierarchy
+//          pyramid is rebuilt (cold start, camera jumps); `hiz:readback` rebuilds it
+//          incrementally: only the screen rectangle those parts cover is read back and reduced
+//          (DepthPyramid::update; the same levels as a full build). `hiz:readback` walks the hierarchy
 //          front to back (a priority queue on the nearest box distance, thesis 4.5) with one CPU
 //          test per node; `hiz:gpu` walks the same order but tests the nearest nodes of the
 //          queue in batches, one compute dispatch each, re-testing waiting parts after rebuilds.
@@ -53,33 +55,96 @@
 
 namespace cad2sg::render {
 
-void DepthPyramid::build(std::span<const float> depth, int w, int h, DepthConvention dc) {
-    dc_ = dc;
-    level_w_.clear();
-    level_h_.clear();
-    level_off_.clear();
-    data_.assign(depth.begin(), depth.begin() + std::ptrdiff_t(size_t(std::max(0, w)) * size_t(std::max(0, h))));
-    if (w <= 0 || h <= 0) return;
-    level_w_.push_back(w);
-    level_h_.push_back(h);
-    level_off_.push_back(0);
-    while (level_w_.back() > 1 || level_h_.back() > 1) {
-        const int pw = level_w_.back(), ph = level_h_.back();
-        const int lw = (pw + 1) / 2, lh = (ph + 1) / 2;
-        const size_t po = level_off_.back(), off = data_.size();
-        data_.resize(off + size_t(lw) * size_t(lh));
-        for (int y = 0; y < lh; ++y)
-            for (int x = 0; x < lw; ++x) {
-                const int x0 = 2 * x, y0 = 2 * y, x1 = std::min(2 * x + 1, pw - 1), y1 = std::min(2 * y + 1, ph - 1);
-                const float* r0 = &data_[po + size_t(y0) * size_t(pw)];
-                const float* r1 = &data_[po + size_t(y1) * size_t(pw)];
-                data_[off + size_t(y) * size_t(lw) + size_t(x)] =
-                    dc.farther(dc.farther(r0[x0], r0[x1]), dc.farther(r1[x0], r1[x1]));
-            }
-        level_w_.push_back(lw);
-        level_h_.push_back(lh);
-        level_off_.push_back(off);
+namespace {
+
+/// Reduces texels [tx0, tx1) x [ty0, ty1) of a level (lw wide) from the level below (pw x ph):
+/// texel (x, y) = the farthest of (2x .. min(2x + 1, pw - 1), 2y .. min(2y + 1, ph - 1)), in
+/// DepthConvention::farther's exact expression (bit-identical to it and to the GPU reduction).
+/// The convention is a template argument and the last odd column is peeled, so the inner loop
+/// has no branch and no clamp (the compiler vectorizes it): a full 800x600 reduction went from
+/// 0.63 ms to 0.2 ms per build on llvmpipe's machine (docs/benchmarks-occlusion.md).
+template <bool Reversed>
+void reduce_rect(const float* below, int pw, int ph, float* level, int lw, int tx0, int ty0, int tx1, int ty1) {
+    auto far2 = [](float a, float b) { return Reversed ? (a < b ? a : b) : (a > b ? a : b); };
+    const int full = std::min(tx1, pw / 2);  // texels with two columns below
+    for (int y = ty0; y < ty1; ++y) {
+        const float* r0 = below + size_t(2 * y) * size_t(pw);
+        const float* r1 = below + size_t(std::min(2 * y + 1, ph - 1)) * size_t(pw);
+        float* out = level + size_t(y) * size_t(lw);
+        for (int x = tx0; x < full; ++x)
+            out[x] = far2(far2(r0[2 * x], r0[2 * x + 1]), far2(r1[2 * x], r1[2 * x + 1]));
+        for (int x = std::max(tx0, full); x < tx1; ++x) {  // the last column of an odd level
+            const int c = std::min(2 * x + 1, pw - 1);
+            out[x] = far2(far2(r0[2 * x], r0[c]), far2(r1[2 * x], r1[c]));
+        }
     }
+}
+
+}  // namespace
+
+std::span<float> DepthPyramid::begin_build(int w, int h, DepthConvention dc) {
+    dc_ = dc;
+    w = std::max(0, w);
+    h = std::max(0, h);
+    if (level_w_.empty() || level_w_[0] != w || level_h_[0] != h) {
+        level_w_.clear();
+        level_h_.clear();
+        level_off_.clear();
+        size_t total = 0;
+        if (w > 0 && h > 0) {
+            int lw = w, lh = h;
+            for (;;) {
+                level_w_.push_back(lw);
+                level_h_.push_back(lh);
+                level_off_.push_back(total);
+                total += size_t(lw) * size_t(lh);
+                if (lw == 1 && lh == 1) break;
+                lw = (lw + 1) / 2;
+                lh = (lh + 1) / 2;
+            }
+        }
+        data_.assign(total, dc.farthest());
+    }
+    return {data_.data(), size_t(w) * size_t(h)};
+}
+
+void DepthPyramid::reduce() {
+    if (level_w_.empty()) return;
+    update_levels(0, 0, level_w_[0], level_h_[0]);
+}
+
+void DepthPyramid::update_levels(int x0, int y0, int x1, int y1) {
+    for (size_t l = 1; l < level_w_.size(); ++l) {
+        // The texels of level l over the changed texels [x0, x1) x [y0, y1) of level l - 1.
+        x0 >>= 1;
+        y0 >>= 1;
+        x1 = ((x1 - 1) >> 1) + 1;
+        y1 = ((y1 - 1) >> 1) + 1;
+        const float* below = &data_[level_off_[l - 1]];
+        float* level = &data_[level_off_[l]];
+        if (dc_.reversed)
+            reduce_rect<true>(below, level_w_[l - 1], level_h_[l - 1], level, level_w_[l], x0, y0, x1, y1);
+        else
+            reduce_rect<false>(below, level_w_[l - 1], level_h_[l - 1], level, level_w_[l], x0, y0, x1, y1);
+    }
+}
+
+void DepthPyramid::build(std::span<const float> depth, int w, int h, DepthConvention dc) {
+    const std::span<float> l0 = begin_build(w, h, dc);
+    std::copy_n(depth.begin(), std::min(depth.size(), l0.size()), l0.begin());
+    reduce();
+}
+
+void DepthPyramid::update(int x0, int y0, int x1, int y1, std::span<const float> depth) {
+    if (level_w_.empty()) return;
+    const int rw = x1 - x0;
+    const int cx0 = std::max(0, x0), cy0 = std::max(0, y0);
+    const int cx1 = std::min(level_w_[0], x1), cy1 = std::min(level_h_[0], y1);
+    if (cx1 <= cx0 || cy1 <= cy0) return;
+    for (int y = cy0; y < cy1; ++y)
+        std::copy_n(depth.begin() + std::ptrdiff_t(size_t(y - y0) * size_t(rw) + size_t(cx0 - x0)), cx1 - cx0,
+                    data_.begin() + std::ptrdiff_t(size_t(y) * size_t(level_w_[0]) + size_t(cx0)));
+    update_levels(cx0, cy0, cx1, cy1);
 }
 
 float DepthPyramid::farthest(int x0, int y0, int x1, int y1) const {
@@ -136,6 +201,7 @@ public:
         fr.flush();
 
         build_pyramid(fr, dc);
+        built_upto_ = fr.drawn().size();
 
         // Phase 2: everything else against the pyramid, the pyramid rebuilt when phase 2 has
         // drawn many parts (a cold start or a jump of the camera: last frame's set says little,
@@ -203,7 +269,7 @@ private:
                     draw_found(fr, e.node);
                     if (++since_build >= rebuild_after && !queue_.empty()) {
                         fr.flush();
-                        build_pyramid(fr, dc);
+                        rebuild_pyramid(fr, dc);
                         since_build = 0;
                     }
                 }
@@ -334,10 +400,52 @@ private:
             if (!gpu_) gpu_ = std::make_unique<GpuDepthPyramid>();
             gpu_->build_from_bound_framebuffer(f.width, f.height, dc);
         } else {
-            depth_.resize(size_t(f.width) * size_t(f.height));
-            renderer_->read_depth(0, 0, f.width, f.height, depth_.data());
-            pyramid_.build(depth_, f.width, f.height, dc);
+            const std::span<float> level0 = pyramid_.begin_build(f.width, f.height, dc);
+            renderer_->read_depth(0, 0, f.width, f.height, level0.data());
+            pyramid_.reduce();
         }
+        fr.stats().query_wait_ms +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        ++fr.stats().batches;
+    }
+
+    /// Rebuilds the pyramid after phase-2 draws. Readback: only the pixels the parts drawn
+    /// since the last build can have changed (the union of their screen boxes, which bound
+    /// every pixel a part rasterizes, screen_box.h; padded by a pixel against the GL's float
+    /// rounding), so only that rectangle is read back and only the texels above it reduced
+    /// (DepthPyramid::update: the same levels as a full build). A rectangle over half the
+    /// screen is read in full (one read-back instead of rows). Gpu: a full build (in place).
+    void rebuild_pyramid(Frame& fr, const DepthConvention& dc) {
+        const FrameContext& f = fr.context();
+        if (mode_ != Pyramid::Readback || !renderer_) {
+            build_pyramid(fr, dc);
+            built_upto_ = fr.drawn().size();
+            return;
+        }
+        int x0 = f.width, y0 = f.height, x1 = 0, y1 = 0;
+        const std::vector<uint32_t>& drawn = fr.drawn();
+        for (size_t i = built_upto_; i < drawn.size(); ++i) {
+            const ScreenBox& b = fr.screen_box(drawn[i]);
+            if (!b.visible) continue;
+            x0 = std::min(x0, b.x0);
+            y0 = std::min(y0, b.y0);
+            x1 = std::max(x1, b.x1);
+            y1 = std::max(y1, b.y1);
+        }
+        built_upto_ = drawn.size();
+        x0 = std::max(0, x0 - 1);
+        y0 = std::max(0, y0 - 1);
+        x1 = std::min(f.width, x1 + 1);
+        y1 = std::min(f.height, y1 + 1);
+        if (x1 <= x0 || y1 <= y0) return;  // nothing drawn on screen: the pyramid stands
+        if (int64_t(x1 - x0) * (y1 - y0) * 2 > int64_t(f.width) * f.height) {
+            build_pyramid(fr, dc);
+            return;
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        depth_.resize(size_t(x1 - x0) * size_t(y1 - y0));
+        renderer_->read_depth(x0, y0, x1 - x0, y1 - y0, depth_.data());
+        pyramid_.update(x0, y0, x1, y1, depth_);
         fr.stats().query_wait_ms +=
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         ++fr.stats().batches;
@@ -409,7 +517,9 @@ private:
     std::vector<int> vis_run_;  ///< visible tests in a row (a part's visible history)
     int64_t run_ = 1, cur_ = 1;
     std::vector<Entry> stack_;
-    std::vector<float> depth_;
+    std::vector<float> depth_;  ///< rebuild_pyramid's read-back rectangle
+    size_t built_upto_ = 0;     ///< parts of fr.drawn() whose depth the pyramid holds
+
     DepthPyramid pyramid_;
 };
 

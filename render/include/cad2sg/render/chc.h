@@ -76,6 +76,19 @@ public:
     static constexpr int kSpan = 32;
     /// `depth`: w*h window depths, rows bottom to top (glReadPixels order).
     void build(std::span<const float> depth, int w, int h, DepthConvention dc);
+    /// build() without the copy: sizes the levels for a w x h buffer and returns level 0
+    /// (w*h floats, rows bottom to top) for the caller to fill (a glReadPixels straight into
+    /// the pyramid); reduce() then builds the levels above. Levels keep their storage between
+    /// builds of the same size.
+    [[nodiscard]] std::span<float> begin_build(int w, int h, DepthConvention dc);
+    void reduce();
+    /// Incremental rebuild (hiz.cpp's rebuilds after phase-2 draws): `depth` holds the new
+    /// depth of pixels [x0, x1) x [y0, y1) ((x1 - x0) floats per row, rows bottom to top),
+    /// which replaces level 0 there; only the texels above that rectangle are reduced again.
+    /// When the rest of level 0 is unchanged since the last build the levels equal a full
+    /// build's of the new buffer bit for bit (each texel is the same reduction of the same
+    /// texels). Precondition: a build of this size before; the rectangle is clamped to it.
+    void update(int x0, int y0, int x1, int y1, std::span<const float> depth);
     /// The farthest depth over pixels [x0,x1) x [y0,y1) (clamped to the buffer; a conservative
     /// bound: it may come from texels a little outside the rectangle).
     [[nodiscard]] float farthest(int x0, int y0, int x1, int y1) const;
@@ -87,6 +100,8 @@ public:
     }
 
 private:
+    /// Reduces the texels of levels 1.. above level 0's changed pixels [x0, x1) x [y0, y1).
+    void update_levels(int x0, int y0, int x1, int y1);
     DepthConvention dc_;
     std::vector<float> data_;
     std::vector<int> level_w_, level_h_;
