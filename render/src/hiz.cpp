@@ -16,7 +16,8 @@
 //          frame's set. After every max(24, phase-1 parts / 3) parts drawn in phase 2 the
 //          pyramid is rebuilt (cold start, camera jumps); `hiz:readback` rebuilds it
 //          incrementally: only the screen rectangle those parts cover is read back and reduced
-//          (DepthPyramid::update; the same levels as a full build). `hiz:readback` walks the hierarchy
+//          (DepthPyramid::update; the same levels as a full build; on picker orbit the rectangle
+//          is a fifth of the screen on average). `hiz:readback` walks the hierarchy
 //          front to back (a priority queue on the nearest box distance, thesis 4.5) with one CPU
 //          test per node; `hiz:gpu` walks the same order but tests the nearest nodes of the
 //          queue in batches, one compute dispatch each, re-testing waiting parts after rebuilds.
@@ -61,8 +62,10 @@ namespace {
 /// texel (x, y) = the farthest of (2x .. min(2x + 1, pw - 1), 2y .. min(2y + 1, ph - 1)), in
 /// DepthConvention::farther's exact expression (bit-identical to it and to the GPU reduction).
 /// The convention is a template argument and the last odd column is peeled, so the inner loop
-/// has no branch and no clamp (the compiler vectorizes it): a full 800x600 reduction went from
-/// 0.63 ms to 0.2 ms per build on llvmpipe's machine (docs/benchmarks-occlusion.md).
+/// has no branch and no clamp (the compiler vectorizes it). With the copy and the per-level
+/// reallocations gone, an 800x600 build went from 0.16-0.20 to 0.09-0.10 ms (best of 200, a
+/// CPU loop alone) and, inside picker frames (glFinish between the pieces), from 1.12 to
+/// 0.13-0.22 ms of reduction per frame (docs/benchmarks-occlusion.md).
 template <bool Reversed>
 void reduce_rect(const float* below, int pw, int ph, float* level, int lw, int tx0, int ty0, int tx1, int ty1) {
     auto far2 = [](float a, float b) { return Reversed ? (a < b ? a : b) : (a > b ? a : b); };
