@@ -14,7 +14,8 @@
 //          against the farthest depth over their screen rectangles): a node behind it is
 //          skipped with its subtree; a visible part not drawn yet is drawn and joins next
 //          frame's set. After every max(24, phase-1 parts / 3) parts drawn in phase 2 the
-//          pyramid is rebuilt (cold start, camera jumps); `hiz:readback` rebuilds it
+//          pyramid is rebuilt (cold start, camera jumps; `hiz:readback`: after max(4, n / 3),
+//          then twice as many each time, kRebuildFirst); `hiz:readback` rebuilds it
 //          incrementally: only the screen rectangle those parts cover is read back and reduced
 //          (DepthPyramid::update; the same levels as a full build; on picker orbit the rectangle
 //          is a fifth of the screen on average). `hiz:readback` walks the hierarchy
@@ -209,11 +210,11 @@ public:
         // Phase 2: everything else against the pyramid, the pyramid rebuilt when phase 2 has
         // drawn many parts (a cold start or a jump of the camera: last frame's set says little,
         // and a pyramid of nothing culls nothing).
-        const size_t rebuild_after = std::max<size_t>(kRebuildMin, fr.drawn().size() / 3);
+        const size_t phase1_parts = fr.drawn().size();
         if (mode_ == Pyramid::Gpu && gpu_)
-            phase2_batched(fr, dc, rebuild_after);
+            phase2_batched(fr, dc, std::max<size_t>(kRebuildMin, phase1_parts / 3));
         else
-            phase2_front_to_back(fr, dc, rebuild_after);
+            phase2_front_to_back(fr, dc, std::max<size_t>(kRebuildFirst, phase1_parts / 3));
     }
 
 private:
@@ -242,8 +243,10 @@ private:
     }
 
     /// Phase 2 on the CPU: the whole hierarchy front to back (thesis 4.5's order), one box test
-    /// (hiz_box_hidden against DepthPyramid) per node, the pyramid rebuilt after every
-    /// `rebuild_after` parts drawn.
+    /// (hiz_box_hidden against DepthPyramid) per node, the pyramid rebuilt (incrementally) after
+    /// `rebuild_after` parts drawn, then after twice as many, and so on: the first parts drawn
+    /// into a sparse pyramid add the most occluders, and the doubling keeps the rebuilds
+    /// logarithmic in the parts drawn (see kRebuildFirst).
     void phase2_front_to_back(Frame& fr, const DepthConvention& dc, size_t rebuild_after) {
         const Scene& sc = fr.scene();
         const FrameContext& f = fr.context();
@@ -274,6 +277,7 @@ private:
                         fr.flush();
                         rebuild_pyramid(fr, dc);
                         since_build = 0;
+                        rebuild_after *= 2;
                     }
                 }
             }
@@ -483,7 +487,15 @@ private:
         }
     }
 
-    static constexpr size_t kRebuildMin = 24;  ///< phase-2 parts drawn before a pyramid rebuild
+    static constexpr size_t kRebuildMin = 24;  ///< hiz:gpu: phase-2 parts drawn before a pyramid rebuild
+    /// hiz:readback: phase-2 parts drawn before the first rebuild (at least a third of phase 1's
+    /// parts), doubled after each. Against a rebuild after every max(24, n / 3) parts (before the
+    /// incremental rebuilds), interleaved in one run each (800x600, shared machine, load 3.7-5):
+    /// parts per frame picker orbit 59.1 -> 55.3, city walk 58.4 -> 53.5, bigcity walk 107.6 ->
+    /// 110; frame time ratio old / new over 7 runs picker 1.00-1.14, city 0.87-1.19 (5 of 7 at or
+    /// above 1), bigcity 1.00-1.04. First rebuilds after 8 or 12 parts, or doubling capped at
+    /// max(24, n / 3), were no better (docs/benchmarks-occlusion.md).
+    static constexpr size_t kRebuildFirst = 4;
     static constexpr int64_t kRetestInterval = 3;  ///< longest re-test interval of a visible part
     /// Smallest batch of phase2_batched. Whole hierarchy levels per dispatch tested 15,274 boxes
     /// a frame on bigcity's walk (a level is tested before the parts in front of it are drawn)
