@@ -489,8 +489,8 @@ private:
 
     static constexpr size_t kRebuildMin = 24;  ///< hiz:gpu: phase-2 parts drawn before a pyramid rebuild
     /// hiz:readback: phase-2 parts drawn before the first rebuild (at least a third of phase 1's
-    /// parts), doubled after each. Against a rebuild after every max(24, n / 3) parts (before the
-    /// incremental rebuilds), interleaved in one run each (800x600, shared machine, load 3.7-5):
+    /// parts), doubled after each. Against a rebuild after every max(24, n / 3) parts (both with
+    /// incremental rebuilds), interleaved in one run each (800x600, shared machine, load 3.6-5.1):
     /// parts per frame picker orbit 59.1 -> 55.3, city walk 58.4 -> 53.5, bigcity walk 107.6 ->
     /// 110; frame time ratio old / new over 7 runs picker 1.00-1.14, city 0.87-1.19 (5 of 7 at or
     /// above 1), bigcity 1.00-1.04. First rebuilds after 8 or 12 parts, or doubling capped at
