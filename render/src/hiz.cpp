@@ -204,7 +204,7 @@ public:
         phase1(fr);
         fr.flush();
 
-        build_pyramid(fr, dc);
+        build_pyramid(fr, dc, /*from_clear=*/true);
         built_upto_ = fr.drawn().size();
 
         // Phase 2: everything else against the pyramid, the pyramid rebuilt when phase 2 has
@@ -391,11 +391,45 @@ private:
         ++fr.stats().batches;
     }
 
+    /// The rectangle [x0, x1) x [y0, y1) holding every pixel the parts fr.drawn()[from..] can
+    /// have rasterized: the union of their screen boxes (screen_box.h: they bound the part's
+    /// pixels), padded by a pixel against the GL's float rounding, clamped to the viewport.
+    /// False when it is empty.
+    static bool drawn_rect(Frame& fr, size_t from, int& x0, int& y0, int& x1, int& y1) {
+        const FrameContext& f = fr.context();
+        x0 = f.width;
+        y0 = f.height;
+        x1 = 0;
+        y1 = 0;
+        const std::vector<uint32_t>& drawn = fr.drawn();
+        for (size_t i = from; i < drawn.size(); ++i) {
+            const ScreenBox& b = fr.screen_box(drawn[i]);
+            if (!b.visible) continue;
+            x0 = std::min(x0, b.x0);
+            y0 = std::min(y0, b.y0);
+            x1 = std::max(x1, b.x1);
+            y1 = std::max(y1, b.y1);
+        }
+        x0 = std::max(0, x0 - 1);
+        y0 = std::max(0, y0 - 1);
+        x1 = std::min(f.width, x1 + 1);
+        y1 = std::min(f.height, y1 + 1);
+        return x1 > x0 && y1 > y0;
+    }
+
     /// Builds the pyramid of the depth drawn so far (timed as query_wait_ms: it waits for the GL
     /// to finish the frame so far; counted as a batch). Gpu: the compute shader reduces the
     /// depth texture in place and levels 1 and up (a third of the buffer) are read back in one
-    /// wait; Readback: the whole depth buffer is read back and reduced on the CPU.
-    void build_pyramid(Frame& fr, const DepthConvention& dc) {
+    /// wait; Readback: the depth buffer is read back and reduced on the CPU. `from_clear` (the
+    /// build after phase 1): the buffer held the cleared, farthest depth before this frame's
+    /// parts, so only their rectangle (drawn_rect) is read back when it is under half the
+    /// screen, the rest of level 0 is the farthest depth, and nothing is read (no wait) when
+    /// phase 1 drew nothing on screen. The same levels as a full read-back when nothing but
+    /// the parts wrote depth, and conservative in any case: a pixel left at the farthest depth
+    /// can only hide less. Against the full read-back, interleaved (3 runs each, 800x600,
+    /// shared machine, load 3.9-6.2; the same parts): frame time ratio full / partial picker
+    /// orbit 1.00-1.09, city walk 0.90-1.23, bigcity walk 0.94-1.11.
+    void build_pyramid(Frame& fr, const DepthConvention& dc, bool from_clear = false) {
         const FrameContext& f = fr.context();
         if (!renderer_) {
             pyramid_.build({}, 0, 0, dc);
@@ -408,7 +442,20 @@ private:
             gpu_->build_from_bound_framebuffer(f.width, f.height, dc);
         } else {
             const std::span<float> level0 = pyramid_.begin_build(f.width, f.height, dc);
-            renderer_->read_depth(0, 0, f.width, f.height, level0.data());
+            int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+            const bool any = !from_clear || drawn_rect(fr, 0, x0, y0, x1, y1);
+            if (from_clear && (!any || int64_t(x1 - x0) * (y1 - y0) * 2 <= int64_t(f.width) * f.height)) {
+                std::fill(level0.begin(), level0.end(), dc.farthest());
+                if (any) {
+                    depth_.resize(size_t(x1 - x0) * size_t(y1 - y0));
+                    renderer_->read_depth(x0, y0, x1 - x0, y1 - y0, depth_.data());
+                    for (int y = y0; y < y1; ++y)
+                        std::copy_n(depth_.begin() + std::ptrdiff_t(size_t(y - y0) * size_t(x1 - x0)), x1 - x0,
+                                    level0.begin() + std::ptrdiff_t(size_t(y) * size_t(f.width) + size_t(x0)));
+                }
+            } else {
+                renderer_->read_depth(0, 0, f.width, f.height, level0.data());
+            }
             pyramid_.reduce();
         }
         fr.stats().query_wait_ms +=
@@ -429,22 +476,10 @@ private:
             built_upto_ = fr.drawn().size();
             return;
         }
-        int x0 = f.width, y0 = f.height, x1 = 0, y1 = 0;
-        const std::vector<uint32_t>& drawn = fr.drawn();
-        for (size_t i = built_upto_; i < drawn.size(); ++i) {
-            const ScreenBox& b = fr.screen_box(drawn[i]);
-            if (!b.visible) continue;
-            x0 = std::min(x0, b.x0);
-            y0 = std::min(y0, b.y0);
-            x1 = std::max(x1, b.x1);
-            y1 = std::max(y1, b.y1);
-        }
-        built_upto_ = drawn.size();
-        x0 = std::max(0, x0 - 1);
-        y0 = std::max(0, y0 - 1);
-        x1 = std::min(f.width, x1 + 1);
-        y1 = std::min(f.height, y1 + 1);
-        if (x1 <= x0 || y1 <= y0) return;  // nothing drawn on screen: the pyramid stands
+        int x0, y0, x1, y1;
+        const bool any = drawn_rect(fr, built_upto_, x0, y0, x1, y1);
+        built_upto_ = fr.drawn().size();
+        if (!any) return;  // nothing drawn on screen: the pyramid stands
         if (int64_t(x1 - x0) * (y1 - y0) * 2 > int64_t(f.width) * f.height) {
             build_pyramid(fr, dc);
             return;
@@ -532,7 +567,7 @@ private:
     std::vector<int> vis_run_;  ///< visible tests in a row (a part's visible history)
     int64_t run_ = 1, cur_ = 1;
     std::vector<Entry> stack_;
-    std::vector<float> depth_;  ///< rebuild_pyramid's read-back rectangle
+    std::vector<float> depth_;  ///< the read-back rectangle of a partial build
     size_t built_upto_ = 0;     ///< parts of fr.drawn() whose depth the pyramid holds
 
     DepthPyramid pyramid_;
