@@ -70,13 +70,14 @@ public:
             if (t) t->prepare(s);
         policy_ = AutoCullPolicy(with_hiz_, with_chc_);
         owner_times_ = waiting_ = false;
+        gate_open_ = true;
         last_occl_side_ = -1;
         last_occl_drawn_.clear();
     }
 
     void run(Frame& fr) override {
         // Without a test the occlusion side would test nothing: the policy keeps to Plain.
-        const AutoCullPolicy::Choice c = policy_.next(fr.has_test());
+        const AutoCullPolicy::Choice c = policy_.next(fr.has_test(), gate_open_);
         FrameStats& st = fr.stats();
         const uint64_t occluded0 = st.queries_occluded, saved0 = saved(st);
 
@@ -91,6 +92,8 @@ public:
         if (culls) {
             last_occl_side_ = c.side;
             last_occl_drawn_.assign(fr.drawn().begin(), fr.drawn().end());
+        } else if (fr.has_test()) {
+            gate(fr);
         }
         const bool found_nothing =
             c.side != AutoCullPolicy::Plain && st.queries_occluded == occluded0 && saved(st) == saved0;
@@ -122,6 +125,23 @@ public:
     }
 
 private:
+    /// The occlusion-potential gate (OcclusionPotential, auto_cull.h) on a plain frame's parts
+    /// (every part in the frustum): opens for the next frame when their occludable share
+    /// reaches kGateShare. Timed into the frame's auto_gate_ms (and so into its cost).
+    void gate(Frame& fr) {
+        const auto t0 = Clock::now();
+        boxes_.clear();
+        occluder_.clear();
+        for (const uint32_t p : fr.drawn()) {
+            boxes_.push_back(fr.screen_box(p));
+            occluder_.push_back(fr.is_transparent(p) ? 0 : 1);
+        }
+        const double share = potential_.share(boxes_, occluder_, fr.context().width, fr.context().height);
+        gate_open_ = share >= AutoCullPolicy::kGateShare;
+        FrameStats& st = fr.stats();
+        st.auto_occludable = share;
+        st.auto_gate_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    }
     static uint64_t saved(const FrameStats& st) {
         uint64_t n = 0;
         for (uint64_t v : st.saved) n += v;
@@ -137,9 +157,62 @@ private:
     bool last_nothing_ = false;
     int last_occl_side_ = -1;                ///< the non-plain side that ran last
     std::vector<uint32_t> last_occl_drawn_;  ///< the parts it drew
+    OcclusionPotential potential_;
+    bool gate_open_ = true;  ///< the last plain frame's occludable share reached kGateShare
+    std::vector<ScreenBox> boxes_;
+    std::vector<uint8_t> occluder_;
 };
 
 }  // namespace
+
+void OcclusionPotential::reset(int width, int height) {
+    width_ = std::max(width, 1);
+    height_ = std::max(height, 1);
+    tw_ = (width_ + kColumns - 1) / kColumns;
+    th_ = (height_ + kRows - 1) / kRows;
+    cols_ = (width_ + tw_ - 1) / tw_;
+    rows_ = (height_ + th_ - 1) / th_;
+    nearest_.assign(size_t(cols_) * size_t(rows_), 2.0);
+}
+
+void OcclusionPotential::add_occluder(const ScreenBox& b) {
+    if (!b.visible || nearest_.empty()) return;
+    // The tiles the rectangle covers wholly: tile c spans [c tw, min((c + 1) tw, W)).
+    const int c0 = int(std::ceil(b.min.x / tw_)), r0 = int(std::ceil(b.min.y / th_));
+    const int c1 = b.max.x >= width_ ? cols_ : std::min(cols_, int(std::floor(b.max.x / tw_)));
+    const int r1 = b.max.y >= height_ ? rows_ : std::min(rows_, int(std::floor(b.max.y / th_)));
+    for (int r = std::max(r0, 0); r < r1; ++r) {
+        double* row = nearest_.data() + size_t(r) * size_t(cols_);
+        for (int c = std::max(c0, 0); c < c1; ++c) row[c] = std::min(row[c], b.min_depth);
+    }
+}
+
+bool OcclusionPotential::occludable(const ScreenBox& b) const {
+    if (!b.visible || !(b.min_depth > 0.0) || nearest_.empty()) return false;
+    // The tiles the box touches (its pixel range), every one behind a nearer occluder.
+    const int c0 = std::clamp(b.x0 / tw_, 0, cols_ - 1), c1 = std::clamp((b.x1 - 1) / tw_, 0, cols_ - 1);
+    const int r0 = std::clamp(b.y0 / th_, 0, rows_ - 1), r1 = std::clamp((b.y1 - 1) / th_, 0, rows_ - 1);
+    for (int r = r0; r <= r1; ++r) {
+        const double* row = nearest_.data() + size_t(r) * size_t(cols_);
+        for (int c = c0; c <= c1; ++c)
+            if (!(row[c] < b.min_depth)) return false;
+    }
+    return true;
+}
+
+double OcclusionPotential::share(const std::vector<ScreenBox>& boxes, const std::vector<uint8_t>& occluder, int width,
+                                 int height) {
+    reset(width, height);
+    for (size_t k = 0; k < boxes.size(); ++k)
+        if (occluder.empty() || occluder[k]) add_occluder(boxes[k]);
+    size_t n = 0, hidden = 0;
+    for (const ScreenBox& b : boxes) {
+        if (!b.visible) continue;
+        ++n;
+        hidden += occludable(b);
+    }
+    return n ? double(hidden) / double(n) : 0.0;
+}
 
 AutoCullPolicy::AutoCullPolicy(bool with_hiz, bool with_chc) {
     enabled_ = {true, true, with_hiz, with_chc};
@@ -148,10 +221,13 @@ AutoCullPolicy::AutoCullPolicy(bool with_hiz, bool with_chc) {
     last_probe_.fill(std::numeric_limits<int64_t>::min() / 2);  // never probed: due at once
 }
 
-AutoCullPolicy::Choice AutoCullPolicy::next(bool can_occlude) const {
+AutoCullPolicy::Choice AutoCullPolicy::next(bool can_occlude, bool occludable) const {
     if (!can_occlude) return {Plain, false};
     if (second_ >= 0) return {Side(second_), true};
     if (recent_n_ == 0) return {current_, false};  // the current side's cost is not known yet
+    // The gate: nothing in the frustum can be hidden, no occlusion side can pay; the due probes
+    // wait until the gate opens (a side never probed stays due).
+    if (current_ == Plain && !occludable) return {Plain, false};
     int best = -1;
     for (int k = 0; k < kSides; ++k) {
         if (k == current_ || !enabled_[size_t(k)] || frames_ - last_probe_[size_t(k)] < interval_[size_t(k)]) continue;

@@ -105,6 +105,10 @@ std::string bench_runs_json(const BenchResult& r, bool rendered) {
                     f.auto_side == 3 ? "chc++" : (f.auto_side == 2 ? "hiz" : (f.auto_side == 1 ? "occlusion" : "plain"));
                 o["auto_probe"] = f.auto_probe;
                 if (f.auto_ratio >= 0) o["auto_ratio"] = f.auto_ratio;
+                if (f.auto_occludable >= 0) {
+                    o["auto_occludable"] = f.auto_occludable;
+                    o["auto_gate_ms"] = f.auto_gate_ms;
+                }
             }
             if (f.oracle_ms > 0) o["oracle_ms"] = f.oracle_ms;
             if (f.diff_pixels >= 0) o["diff_pixels"] = f.diff_pixels;

@@ -236,6 +236,78 @@ TEST(AutoCullPolicy, ANonPlainFrameThatFoundNothingSendsItToThePlainSideAtOnce) 
     EXPECT_EQ(q.current(), Side::Plain);
 }
 
+// The occlusion-potential gate: while the current side is plain and the last plain frame found
+// no box that nearer boxes could hide, no side is probed; a side never probed is probed on the
+// first frame the gate opens; a non-plain current side is not gated (its own frames measure).
+TEST(AutoCullPolicy, AClosedGateKeepsThePlainSideWithoutAnyProbe) {
+    AutoCullPolicy p;
+    for (int i = 0; i < 300; ++i) {
+        const auto c = p.next(true, /*occludable=*/false);
+        EXPECT_EQ(c.side, Side::Plain) << i;
+        EXPECT_FALSE(c.probe) << i;
+        p.learn(c, 10.0, false);
+    }
+    EXPECT_EQ(p.ratio(), -1.0);  // nothing probed
+    const auto c = p.next(true, /*occludable=*/true);
+    EXPECT_EQ(c.side, Side::Occlusion);  // never probed: due at once
+    EXPECT_TRUE(c.probe);
+
+    AutoCullPolicy q;
+    play(q, 40, 10.0, 5.0, 7.0);
+    ASSERT_EQ(q.current(), Side::Occlusion);
+    int probes = 0;
+    for (int i = 0; i < 200; ++i) {  // the gate says closed; odt's frames still decide
+        const auto d = q.next(true, false);
+        probes += d.probe;
+        q.learn(d, d.side == Side::Occlusion ? 5.0 : 10.0, false);
+    }
+    EXPECT_EQ(q.current(), Side::Occlusion);
+    EXPECT_GT(probes, 0);
+}
+
+TEST(OcclusionPotential, ABoxWhollyBehindANearerOneIsOccludableOneBesideItIsNot) {
+    const int w = 640, h = 480;  // 10 x 10 pixel tiles
+    auto box = [](double x0, double y0, double x1, double y1, double depth) {
+        ScreenBox b;
+        b.min = {x0, y0};
+        b.max = {x1, y1};
+        b.x0 = int(std::floor(x0)), b.y0 = int(std::floor(y0));
+        b.x1 = int(std::ceil(x1)), b.y1 = int(std::ceil(y1));
+        b.min_depth = depth;
+        b.visible = true;
+        return b;
+    };
+    const ScreenBox wall = box(105, 100, 400, 300, 0.3);  // tile column 10 = [100, 110) partly covered
+    const ScreenBox behind = box(150, 150, 250, 250, 0.6);    // inside the wall's rectangle, farther
+    const ScreenBox in_front = box(150, 150, 250, 250, 0.2);  // same rectangle, nearer than the wall
+    const ScreenBox beside = box(420, 150, 500, 250, 0.6);    // next to it
+    const ScreenBox edge = box(350, 150, 450, 250, 0.6);      // half behind the wall
+    const ScreenBox fringe = box(106, 150, 200, 250, 0.6);  // inside the wall, in its partly covered tile column
+    OcclusionPotential g;
+    g.reset(w, h);
+    g.add_occluder(wall);
+    EXPECT_TRUE(g.occludable(behind));
+    EXPECT_FALSE(g.occludable(in_front));
+    EXPECT_FALSE(g.occludable(beside));
+    EXPECT_FALSE(g.occludable(edge));
+    EXPECT_FALSE(g.occludable(fringe));  // tiles, not pixels: conservative towards "not occludable"
+    EXPECT_FALSE(g.occludable(wall));    // never behind itself
+    ScreenBox near_plane = behind;
+    near_plane.min_depth = 0.0;  // crosses the near plane: never hidden
+    EXPECT_FALSE(g.occludable(near_plane));
+    // Two occluders side by side cover what neither covers alone, tile by tile.
+    g.reset(w, h);
+    g.add_occluder(box(100, 100, 300, 300, 0.3));
+    g.add_occluder(box(300, 100, 500, 300, 0.4));
+    EXPECT_TRUE(g.occludable(box(250, 150, 350, 250, 0.5)));
+    EXPECT_FALSE(g.occludable(box(250, 150, 350, 250, 0.35)));  // nearer than the right one
+    // share(): the occluder flags (a transparent part never occludes).
+    const std::vector<ScreenBox> boxes = {wall, behind, beside, edge};
+    EXPECT_DOUBLE_EQ(g.share(boxes, {}, w, h), 0.25);
+    EXPECT_DOUBLE_EQ(g.share(boxes, {0, 1, 1, 1}, w, h), 0.0);
+    EXPECT_DOUBLE_EQ(g.share({}, {}, w, h), 0.0);
+}
+
 TEST(AutoCullPolicy, WithoutHizOnlyPlainAndOcclusionRun) {
     AutoCullPolicy p(/*with_hiz=*/false, /*with_chc=*/false);
     const auto on = play(p, 200, 10.0, 8.0, 1.0, nullptr, 1.0);
@@ -438,6 +510,41 @@ TEST_F(PayOnlyGl, OdtAndChcStopQueryingWhereNothingIsOccluded) {
             EXPECT_GE(zero_max_tests, frames - 2) << spec;
         }
     }
+}
+
+// The gate on a view where nothing is occluded (the parts spread out, issue 15's "never more
+// than 5 % slower than vfc"): auto stays on the plain side from the first frame, probes no
+// side, begins no GL query object in any frame, and draws what --cull none draws.
+TEST_F(PayOnlyGl, AutoWhereNothingCanBeOccludedBeginsNoQueryObject) {
+    const Scene parts = make_parts_scene(60);
+    const int w = 96, h = 72;
+    const CameraPath orbit = CameraPath::orbit(parts.world_bounds[0], {0, 1, 0});
+    SceneRenderer r(parts);
+    Framebuffer ref_fb(w, h), fb(w, h);
+    FrameRunner none(parts, &r, "none"), run(parts, &r, "vfc,auto"), odt(parts, &r, "vfc,odt");
+    int64_t diff = 0;
+    uint64_t queries = 0, occluded = 0;
+    double share = 0.0;
+    const int frames = 20;
+    for (int i = 0; i < frames; ++i) {
+        FrameContext f = FrameContext::make(parts, with_clip_planes(orbit.frame(i, frames), parts.world_bounds[0]), w, h);
+        f.frame = i;
+        const testref::NoneReference ref = testref::render_none_reference(none, r, ref_fb, f);
+        fb.bind();
+        const FrameStats st = run.run(f);
+        run.frame_done(2.0);
+        diff += count_differing_pixels_except_ties(fb.read(), ref.first, ref.last, nullptr);
+        EXPECT_EQ(st.auto_side, 0) << "frame " << i;
+        EXPECT_FALSE(st.auto_probe) << "frame " << i;
+        queries += st.gl_queries;
+        EXPECT_GE(st.auto_occludable, 0.0) << "frame " << i;  // the gate ran on every frame
+        share = std::max(share, st.auto_occludable);
+        occluded += odt.run(f).queries_occluded;  // the path hides nothing: odt finds nothing
+    }
+    EXPECT_EQ(diff, 0);
+    EXPECT_EQ(queries, 0u);
+    EXPECT_LT(share, AutoCullPolicy::kGateShare);
+    EXPECT_EQ(occluded, 0u);
 }
 
 TEST_F(PayOnlyGl, NoQueryObjectsWithoutAnOcclusionStage) {

@@ -38,12 +38,64 @@
 ///  * occlusion rate: a frame of the current non-plain side in which no test answered occluded
 ///    and no avoidance stage answered (an avoided test may have been an occluded one) paid for
 ///    its tests and gained nothing: the plain side is chosen at once; a probe of a non-plain side
-///    that found nothing never counts as beyond the band.
+///    that found nothing never counts as beyond the band;
+///  * the occlusion-potential gate (OcclusionPotential below): after every plain frame, the share
+///    of its parts (every part in the frustum) whose screen box lies, tile by tile, behind nearer
+///    parts' boxes. While the current side is plain and that share is below kGateShare, no
+///    other side is probed (the due probes wait; the frame runs plain): no test, no GL query
+///    object, no pyramid. The measured-cost rule above decides everything else. kGateShare =
+///    0.45 from the shares measured on plain frames (800x600, 20 frames each, docs/pay-only.md):
+///    where every occlusion side lost to vfc the share stayed at or below 0.33
+///    (synthetic:parts:60 orbit, nothing occluded: 0.00-0.23; bigcity from above, every side
+///    1.2-3x vfc: 0.31-0.33); where a side won or came within 10 % it was 0.59 or more (city
+///    walk 0.59-0.98, bigcity walk 0.89-1.00, picker orbit 0.93-1.00, f1anim 1.00). Its cost:
+///    the projection of the frustum's parts (Frame::screen_box) and two passes over their tiles,
+///    measured 0.01 ms (60 parts), 0.8 ms (bigcity walk, 5,600 parts: under 1 % of a vfc frame)
+///    and 3.4 ms (bigcity from above, 30,000 parts: under 2 %).
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
+
+#include "cad2sg/render/screen_box.h"
 
 namespace cad2sg::render {
+
+/// The occlusion-potential gate of `--cull auto` (issue 15): a cheap CPU estimate, from the
+/// screen boxes of the parts in the frustum (what a plain frame draws), of whether an occlusion
+/// test could find anything occluded at all. A part can only be culled by occlusion when its
+/// screen box lies wholly behind nearer parts; where no box does (the parts spread out, a view
+/// into the open) every test answers visible and every side but the plain one only pays.
+///
+/// Tile grid: kColumns x kRows tiles of ceil(W / kColumns) x ceil(H / kRows) pixels (800x600:
+/// 13 x 13 pixel tiles, 62 x 47 used), from the bottom-left pixel as ScreenBox. Per tile the
+/// nearest window depth (ScreenBox::min_depth) of the occluder boxes that cover the whole tile.
+/// A box is **occludable** when every tile it touches is covered by an occluder box whose nearest
+/// depth is strictly nearer than the box's own nearest depth (a box crossing the near plane,
+/// depth 0, never is). Necessary for occlusion by the boxes' rectangles (not sufficient: a box
+/// is larger than its part, and "nearest point nearer" is not "in front"), so the estimate errs
+/// towards probing; coarse tiles err the other way only for boxes whose border tiles are partly
+/// uncovered. share() = occludable boxes / boxes. Cost: the tiles the boxes touch (two passes),
+/// plus the caller's projection of each box (Frame::screen_box, cached per frame).
+class OcclusionPotential {
+public:
+    static constexpr int kColumns = 64;
+    static constexpr int kRows = 48;
+    /// Starts a frame of a `width` x `height` viewport: no occluder.
+    void reset(int width, int height);
+    /// Adds the screen box of an opaque part as an occluder (transparent parts never occlude).
+    void add_occluder(const ScreenBox& b);
+    /// True when `b` lies wholly, tile by tile, behind nearer occluders (see the class comment).
+    [[nodiscard]] bool occludable(const ScreenBox& b) const;
+    /// The share of `boxes` (invisible ones skipped) that are occludable, with every box marked
+    /// in `occluder` (same length; empty = all) added as an occluder first; 0 without a box.
+    [[nodiscard]] double share(const std::vector<ScreenBox>& boxes, const std::vector<uint8_t>& occluder,
+                               int width, int height);
+
+private:
+    int width_ = 0, height_ = 0, tw_ = 1, th_ = 1, cols_ = 0, rows_ = 0;
+    std::vector<double> nearest_;  ///< per tile: nearest depth of an occluder covering it; 2 = none
+};
 
 class AutoCullPolicy {
 public:
@@ -65,8 +117,14 @@ public:
     /// (`auto:nohiz` and `auto:nochc`).
     explicit AutoCullPolicy(bool with_hiz = true, bool with_chc = true);
 
+    /// The occlusion-potential gate: the least OcclusionPotential::share of the last plain
+    /// frame for which a plain current side probes another side (see the rule above).
+    static constexpr double kGateShare = 0.45;
+
     /// The side of the next frame. `can_occlude` false (no test): always Plain, no probe.
-    [[nodiscard]] Choice next(bool can_occlude) const;
+    /// `occludable` false (the gate: the last plain frame's occludable share was below
+    /// kGateShare): while the current side is Plain, no other side is probed.
+    [[nodiscard]] Choice next(bool can_occlude, bool occludable = true) const;
     /// The frame chosen by next() cost `cost_ms` (> 0); `found_nothing`: it ran a non-plain side
     /// and no test answered occluded and no avoidance stage answered.
     void learn(Choice c, double cost_ms, bool found_nothing);

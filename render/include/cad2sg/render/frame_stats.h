@@ -57,6 +57,10 @@ struct FrameStats {
     /// auto's estimate of (best other side's cost) / (current side's cost) after this frame;
     /// -1 = not auto or not yet measured.
     double auto_ratio = -1.0;
+    /// auto's occlusion-potential gate on a plain frame (OcclusionPotential::share, auto_cull.h):
+    /// the share of the frustum's parts that nearer parts' boxes could hide; -1 = not computed.
+    double auto_occludable = -1.0;
+    double auto_gate_ms = 0.0;  ///< CPU time of that estimate (in cull_ms)
 };
 
 struct Summary {
