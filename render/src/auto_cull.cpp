@@ -324,6 +324,10 @@ void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     // (or when it found nothing occluded); else the next frame decides. A side without kept
     // state (plain, odt) changes only after two frames in a row below the band.
     const bool keeps_state = c.side == Hiz || c.side == Chc;
+    if (!nothing && cold && r >= kColdReject) {  // beyond any one-time cost measured
+        interval_[k] = kMaxInterval;
+        return;
+    }
     if (!nothing && (cold || (r >= 0.0 && r < (keeps_state ? kRecheck : 1.0 - kHysteresis)))) {
         second_ = int(k);
         return;

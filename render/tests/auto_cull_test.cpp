@@ -137,6 +137,29 @@ TEST(AutoCullPolicy, ASidesFirstFrameEverDoesNotRejectIt) {
     EXPECT_NEAR(p.ratio(Side::Occlusion), 12.0 / 8.5, 1e-9);
 }
 
+// Bigcity's walk (quiet machine): CHC++'s first frame ever cost 8x Hi-Z's, its second 2.2x.
+// Beyond kColdReject one cold frame rejects a side never run; its next probe comes
+// kMaxInterval frames later (a cold frame overstates r).
+TEST(AutoCullPolicy, AFirstFrameEverFarBeyondAnyOneTimeCostRejectsTheSide) {
+    AutoCullPolicy p;
+    int chc_frames = 0, first_chc = -1, second_chc = -1;
+    for (int i = 0; i < 60; ++i) {
+        const auto c = p.next(true);
+        double cost = c.side == Side::Plain ? 40.0 : (c.side == Side::Occlusion ? 12.0 : 9.0);
+        if (c.side == Side::Chc) {
+            cost = chc_frames == 0 ? 74.0 : 20.0;
+            (chc_frames == 0 ? first_chc : second_chc) = i;
+            ++chc_frames;
+        }
+        p.learn(c, cost, false);
+        if (second_chc >= 0) break;
+    }
+    EXPECT_EQ(p.current(), Side::Hiz);
+    ASSERT_GE(first_chc, 0);
+    ASSERT_GE(second_chc, 0);
+    EXPECT_EQ(second_chc - first_chc, AutoCullPolicy::kMaxInterval + 1);  // one frame, then 32 later
+}
+
 // A side that ran before pays a switch-in on its probe's first frame (a resumed state: Hi-Z's
 // phase 1 draws another side's set): up to kRecheck times the current cost there, the second
 // frame decides; beyond kRecheck one frame rejects it.
@@ -432,10 +455,10 @@ TEST_F(PayOnlyGl, AutoLearnsFromTheOwnersFrameTimes) {
     }
     // Frames 0 and 1 plain (frame 0, the first ever, is not measured), 2 a probe of odt, 3 its
     // deciding frame: odt; 4 and 5 the same for hiz (the city's walk hides most blocks, so
-    // odt's queries and hiz's pyramid find occluded boxes); 6 and 7 chc++ (never run: a second
-    // frame, 4x hiz's cost: rejected); then hiz: plain (4x hiz) and odt (2x) are next probed
-    // 60 and 20 frames after the change.
-    const std::vector<int> expect = {0, 0, 1, 1, 2, 2, 3, 3, 2, 2, 2, 2};
+    // odt's queries and hiz's pyramid find occluded boxes); 6 chc++ (never run, 4x hiz's cost:
+    // kColdReject, rejected on that frame); then hiz: plain (4x hiz) and odt (2x) are next
+    // probed 60 and 20 frames after the change.
+    const std::vector<int> expect = {0, 0, 1, 1, 2, 2, 3, 2, 2, 2, 2, 2};
     EXPECT_EQ(sides, expect);
 }
 

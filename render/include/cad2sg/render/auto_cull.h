@@ -26,7 +26,8 @@
 ///    frame, whose r decides: the side changes to k when r < 1 - kHysteresis; inside the band
 ///    the choice stays. (The former rule, two probe frames in a row below the
 ///    band, rejected on the first frame: one cold Hi-Z frame at r = 1.85 kept auto on odt
-///    for 18 frames of bigcity's walk, 2.2x Hi-Z's frame time.);
+///    for 18 frames of bigcity's walk, 2.2x Hi-Z's frame time.) Only a first frame ever with
+///    r >= kColdReject rejects a side never run (next probe kMaxInterval frames later);
 ///  * interval(k) starts at kMinInterval, doubles up to kMaxInterval each time a probe of k
 ///    confirms the choice, and is at least (r(k) - 1) / kProbeBudget (at most kMaxCostlyInterval):
 ///    probing a side r times as expensive adds about kProbeBudget to the mean frame time, or
@@ -108,6 +109,11 @@ public:
     static constexpr double kHysteresis = 0.05;    ///< r must beat 1 by 5 % to change the side
     /// A probe's first frame (switch-in) with r below this gets a second frame that decides.
     static constexpr double kRecheck = 2.0;
+    /// The first frame ever of a side with r at or above this rejects it at once (its one-time
+    /// costs were measured at up to 2.6x its later frames; bigcity's walk: CHC++'s first frame
+    /// 8x Hi-Z's, its second still 2.2x), and it is next probed kMaxInterval frames later (a cold
+    /// frame overstates r: not the (r - 1) / kProbeBudget bound).
+    static constexpr double kColdReject = 4.0;
 
     struct Choice {
         Side side = Plain;
