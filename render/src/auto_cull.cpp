@@ -312,10 +312,20 @@ void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     if (r >= 0.0) ratio_[k] = r;
     if (second_ == int(k)) {  // the deciding frame: k ran the frame before, no switch-in paid
         second_ = -1;
-        if (r >= 0.0 && r < 1.0 - kHysteresis && !nothing) {
+        // A shared machine only ever adds time to a frame: the cheaper of the probe's two frames
+        // is the better estimate of k. For a side with kept state (whose first frame may lie
+        // above the band) it decides; for every side it bounds the next probe's interval, so
+        // one slowed frame does not push k's next probe (r - 1) / kProbeBudget frames away
+        // (measured, picker orbit under load: Hi-Z's probe frames 17 and 63 ms against odt's
+        // 33, Hi-Z rejected for 80 frames while it was the best fixed mode).
+        const double r_min = r >= 0.0 && first_r_ >= 0.0 ? std::min(r, first_r_) : r;
+        const bool keeps_state = c.side == Hiz || c.side == Chc;
+        const double r_decide = keeps_state ? r_min : r;
+        if (r_decide >= 0.0 && r_decide < 1.0 - kHysteresis && !nothing) {
             change_to(c.side, cost_ms);
             return;
         }
+        if (r_min >= 0.0) ratio_[k] = r_min;
         confirm_choice(k);
         return;
     }
@@ -330,6 +340,7 @@ void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     }
     if (!nothing && (cold || (r >= 0.0 && r < (keeps_state ? kRecheck : 1.0 - kHysteresis)))) {
         second_ = int(k);
+        first_r_ = r;
         return;
     }
     confirm_choice(k);

@@ -192,6 +192,40 @@ TEST(AutoCullPolicy, TheSecondFrameOfAProbeDecidesUnlessTheFirstIsFarTooCostly) 
     }
 }
 
+// A shared machine only adds time: one slowed probe frame neither rejects a side with kept state
+// whose other probe frame was cheap, nor pushes any side's next probe (r - 1) / kProbeBudget
+// frames away (picker under load: Hi-Z's probe frames 17 and 63 ms against odt's 33).
+TEST(AutoCullPolicy, OneSlowedFrameOfATwoFrameProbeNeitherRejectsNorBanishesTheSide) {
+    AutoCullPolicy p(/*with_hiz=*/true, /*with_chc=*/false);
+    play(p, 40, 10.0, 6.0, 9.0);  // odt; hiz probed and rejected before (kept state)
+    ASSERT_EQ(p.current(), Side::Occlusion);
+    for (int i = 0; i < 80 && p.current() == Side::Occlusion; ++i) {
+        const auto c = p.next(true);
+        double cost = c.side == Side::Plain ? 10.0 : 6.0;
+        if (c.side == Side::Hiz) {
+            p.learn(c, 3.0, false);  // first frame: half odt's cost
+            const auto c2 = p.next(true);
+            ASSERT_EQ(c2.side, Side::Hiz);
+            p.learn(c2, 30.0, false);  // second frame slowed 10x by the machine
+            break;
+        }
+        p.learn(c, cost, false);
+    }
+    EXPECT_EQ(p.current(), Side::Hiz);
+
+    AutoCullPolicy q(/*with_hiz=*/false, /*with_chc=*/false);
+    play(q, 2, 10.0, 12.0, 12.0);  // plain current and measured, odt due next
+    auto c = q.next(true);
+    ASSERT_EQ(c.side, Side::Occlusion);
+    q.learn(c, 5.0, false);  // below the band
+    c = q.next(true);
+    ASSERT_EQ(c.side, Side::Occlusion);
+    q.learn(c, 50.0, false);  // slowed 5x: odt (no kept state) is not taken on one frame ...
+    EXPECT_EQ(q.current(), Side::Plain);
+    EXPECT_LE(q.interval(Side::Occlusion), AutoCullPolicy::kMaxInterval);  // ... nor banished
+    EXPECT_DOUBLE_EQ(q.ratio(Side::Occlusion), 0.5);
+}
+
 TEST(AutoCullPolicy, ProbesAFarMoreExpensiveSideMoreRarely) {
     // Picker-like: odt 8 ms, plain 38x that, hiz 2x: plain is probed every kMaxCostlyInterval
     // frames once its cost is known, hiz every kMaxInterval.

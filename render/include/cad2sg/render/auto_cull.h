@@ -23,8 +23,10 @@
 ///    another side's set. So the first frame only rejects k when it found nothing occluded or
 ///    (k ran before) r >= kRecheck (Hi-Z, CHC++) or r >= 1 - kHysteresis (plain, odt: no
 ///    switch-in, two frames in a row below the band against noise); otherwise k runs a second
-///    frame, whose r decides: the side changes to k when r < 1 - kHysteresis; inside the band
-///    the choice stays. (The former rule, two probe frames in a row below the
+///    frame, whose r decides: the side changes to k when r < 1 - kHysteresis (for Hi-Z and
+///    CHC++: the smaller r of the two frames, as a shared machine only adds time to a frame);
+///    inside the band the choice stays; a rejected k's interval bound below uses the smaller r
+///    of its two frames. (The former rule, two probe frames in a row below the
 ///    band, rejected on the first frame: one cold Hi-Z frame at r = 1.85 kept auto on odt
 ///    for 18 frames of bigcity's walk, 2.2x Hi-Z's frame time.) Only a first frame ever with
 ///    r >= kColdReject rejects a side never run (next probe kMaxInterval frames later);
@@ -156,6 +158,7 @@ private:
     double recent_[3] = {0.0, 0.0, 0.0};  ///< the current side's last frames' costs, ms (ring)
     int recent_n_ = 0;                    ///< frames in recent_ (ring position = n % 3)
     int second_ = -1;                     ///< this side's probe runs its second (deciding) frame next
+    double first_r_ = -1.0;               ///< r of that probe's first frame
     std::array<double, kSides> ratio_{};
     std::array<int, kSides> interval_{};
     std::array<int64_t, kSides> last_probe_{};  ///< frame of the side's last probe (or of leaving it)
