@@ -17,7 +17,10 @@
 // (4 to 32, up to 128 for a side far more expensive) for up to two frames, the second of which
 // (no switch-in cost) changes the side when it beats the current side beyond a 5 % band, and a
 // frame of the current non-plain side that found nothing occluded sends auto to the plain side
-// at once. The cost of a frame = the
+// at once. On the plain side an occlusion-potential gate (OcclusionPotential: the share of the
+// frustum's parts whose screen box lies, tile by tile, behind nearer boxes) holds every probe
+// back while that share is below kGateShare: where nothing can be hidden auto runs vfc's work
+// and begins no GL query object. The cost of a frame = the
 // owner's wall time of it, clear to glFinish, when the owner reports one (bench:
 // FrameRunner::frame_done); else the CPU time of the side's traversal, its draws and queries and
 // a glFinish after them (so the GPU's work counts: llvmpipe rasterizes asynchronously). That
@@ -265,6 +268,12 @@ void AutoCullPolicy::change_to(Side k, double cost_ms) {
     // for nothing; and with four sides, probing all three again 4 frames after each change
     // made half of f1anim's 20 frames probes). A side never probed stays due at once.
     const double scale = cur > 0.0 && cost_ms > 0.0 ? cur / cost_ms : -1.0;
+    // The plain side's cost from fewer than 3 frames is that of the run's first frames, which are
+    // slow for every side (measured, f1anim's animation under load: timed frames 0-2 of every
+    // configuration 3-15x frames 3-19): carried over as r = 5.3, it kept vfc unprobed for 86
+    // frames while CHC++ ran at 1.3-1.4x vfc. Such a plain side is next probed within
+    // 2 kMinInterval frames, whatever its r (one frame more where it is far costlier: picker).
+    const bool thin_plain = old == Plain && recent_n_ < 3;
     if (scale > 0.0) ratio_[size_t(old)] = scale;
     if (cost_ms <= 0.0) ratio_[size_t(old)] = std::max(ratio_[size_t(old)], 1.0 + kHysteresis);  // found nothing
     for (int j = 0; j < kSides; ++j) {
@@ -272,6 +281,7 @@ void AutoCullPolicy::change_to(Side k, double cost_ms) {
         if (j == int(k) || (j != int(old) && last_probe_[u] <= std::numeric_limits<int64_t>::min() / 2)) continue;
         if (j != int(old)) ratio_[u] = scale > 0.0 && ratio_[u] >= 0.0 ? ratio_[u] * scale : -1.0;
         interval_[u] = std::max(kMinInterval, costly_interval(ratio_[u]));
+        if (j == int(old) && thin_plain) interval_[u] = std::min(interval_[u], 2 * kMinInterval);
         last_probe_[u] = frames_;
     }
     ratio_[size_t(k)] = -1.0;
@@ -353,7 +363,8 @@ void add_auto_technique(std::vector<Technique>& t) {
     a.needs_gl = true;
     a.needs_test = true;
     a.help = "auto[:f2b|:nochc|:nohiz] occlusion work only where it pays: per frame the plain traversal, odt "
-             "(f2b), hiz or chc++, chosen from the measured cost of each, the others probed now and then; nochc "
+             "(f2b), hiz or chc++, chosen from the measured cost of each, the others probed now and then (not while "
+             "too few parts in the frustum lie behind nearer ones); nochc "
              "leaves chc++ out, nohiz both hiz and chc++ (docs/pay-only.md)";
     a.make_traversal = [](const std::string& arg, const TechniqueEnv& env) -> std::unique_ptr<Traversal> {
         if (arg.empty())

@@ -226,6 +226,24 @@ TEST(AutoCullPolicy, OneSlowedFrameOfATwoFrameProbeNeitherRejectsNorBanishesTheS
     EXPECT_DOUBLE_EQ(q.ratio(Side::Occlusion), 0.5);
 }
 
+// f1anim under load: the run's first frames are slow for every side, and the plain side's cost
+// is measured there only (then the probes run). Carried over to the side it changed to, that
+// cost must not keep plain unprobed: it is probed again within 2 kMinInterval frames.
+TEST(AutoCullPolicy, APlainCostFromTheRunsSlowFirstFramesIsMeasuredAgainSoon) {
+    AutoCullPolicy p(/*with_hiz=*/false, /*with_chc=*/false);
+    int changed_at = -1, back_at = -1;
+    for (int i = 0; i < 80 && back_at < 0; ++i) {
+        const auto c = p.next(true);
+        const double cost = c.side == Side::Plain ? (i < 2 ? 100.0 : 18.0) : 25.0;
+        p.learn(c, cost, false);
+        if (changed_at < 0 && p.current() == Side::Occlusion) changed_at = i;
+        if (changed_at >= 0 && p.current() == Side::Plain) back_at = i;
+    }
+    ASSERT_GE(changed_at, 0);
+    ASSERT_GE(back_at, 0);
+    EXPECT_LE(back_at - changed_at, 2 * AutoCullPolicy::kMinInterval + 2);
+}
+
 TEST(AutoCullPolicy, ProbesAFarMoreExpensiveSideMoreRarely) {
     // Picker-like: odt 8 ms, plain 38x that, hiz 2x: plain is probed every kMaxCostlyInterval
     // frames once its cost is known, hiz every kMaxInterval.

@@ -37,7 +37,9 @@
 ///    frames instead of 32: +29 % on the mean, none on the median); when the choice changes,
 ///    every other side's r is carried over to the new side (r * cost(old) / cost(new)) and it
 ///    is next probed after the interval that asks for, at least kMinInterval frames later (long
-///    coherent stretches are probed rarely, as max_tests follows the last batch count);
+///    coherent stretches are probed rarely, as max_tests follows the last batch count); a plain
+///    side left with fewer than 3 measured frames (the run's first, slow frames) is next probed
+///    at most 2 kMinInterval frames later;
 ///  * occlusion rate: a frame of the current non-plain side in which no test answered occluded
 ///    and no avoidance stage answered (an avoided test may have been an occluded one) paid for
 ///    its tests and gained nothing: the plain side is chosen at once; a probe of a non-plain side
