@@ -268,12 +268,7 @@ void AutoCullPolicy::change_to(Side k, double cost_ms) {
     // for nothing; and with four sides, probing all three again 4 frames after each change
     // made half of f1anim's 20 frames probes). A side never probed stays due at once.
     const double scale = cur > 0.0 && cost_ms > 0.0 ? cur / cost_ms : -1.0;
-    // The plain side's cost from fewer than 3 frames is that of the run's first frames, which are
-    // slow for every side (measured, f1anim's animation under load: timed frames 0-2 of every
-    // configuration 3-15x frames 3-19): carried over as r = 5.3, it kept vfc unprobed for 86
-    // frames while CHC++ ran at 1.3-1.4x vfc. Such a plain side is next probed within
-    // 2 kMinInterval frames, whatever its r (one frame more where it is far costlier: picker).
-    const bool thin_plain = old == Plain && recent_n_ < 3;
+
     if (scale > 0.0) ratio_[size_t(old)] = scale;
     if (cost_ms <= 0.0) ratio_[size_t(old)] = std::max(ratio_[size_t(old)], 1.0 + kHysteresis);  // found nothing
     for (int j = 0; j < kSides; ++j) {
@@ -281,13 +276,22 @@ void AutoCullPolicy::change_to(Side k, double cost_ms) {
         if (j == int(k) || (j != int(old) && last_probe_[u] <= std::numeric_limits<int64_t>::min() / 2)) continue;
         if (j != int(old)) ratio_[u] = scale > 0.0 && ratio_[u] >= 0.0 ? ratio_[u] * scale : -1.0;
         interval_[u] = std::max(kMinInterval, costly_interval(ratio_[u]));
-        if (j == int(old) && thin_plain) interval_[u] = std::min(interval_[u], 2 * kMinInterval);
         last_probe_[u] = frames_;
     }
     ratio_[size_t(k)] = -1.0;
+    cap_untrusted_plain();
     second_ = -1;
     recent_n_ = 0;
     if (cost_ms > 0.0) recent_[recent_n_++] = cost_ms;  // the probe was the new side
+}
+
+void AutoCullPolicy::cap_untrusted_plain() {
+    // The plain side runs the run's first frames, which are slow for every side (measured,
+    // f1anim's animation under load: timed frames 0-2 of every configuration 3-15x frames 3-19):
+    // a plain cost from there, carried over at r = 5.3, kept vfc unprobed for 86 frames while
+    // CHC++ ran at 1.3-1.4x vfc. Until plain has run after the first kTrustAfter frames, its next
+    // probe is at most 2 kMinInterval frames away (one frame more where it is far costlier).
+    if (!plain_trusted_) interval_[Plain] = std::min(interval_[Plain], 2 * kMinInterval);
 }
 
 int AutoCullPolicy::costly_interval(double r) {
@@ -299,10 +303,12 @@ void AutoCullPolicy::confirm_choice(size_t k) {
     int iv = std::min(kMaxInterval, 2 * interval_[k]);
     iv = std::max(iv, costly_interval(ratio_[k]));
     interval_[k] = iv;
+    cap_untrusted_plain();
 }
 
 void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     ++frames_;
+    if (c.side == Plain && frames_ > kTrustAfter) plain_trusted_ = true;
     const bool nothing = c.side != Plain && found_nothing;
     if (!c.probe) {
         // The very first frame pays the one-time costs of the GL and the runner (measured on

@@ -74,11 +74,13 @@ TEST(AutoCullPolicy, StartsPlainProbesEachOtherSideEarlyAndChangesAfterTwoProbes
     p.learn(c4, 2.0, false);
     EXPECT_EQ(p.current(), Side::Hiz);
     // The others' ratios carried over to hiz: odt 5 / 2 = 2.5 (probed in (2.5 - 1) / 0.05 = 30
-    // frames), plain 2 * 2.5 = 5 (80 frames); chc++, never run, is due at once.
+    // frames), plain 2 * 2.5 = 5; chc++, never run, is due at once.
     EXPECT_DOUBLE_EQ(p.ratio(Side::Occlusion), 2.5);
     EXPECT_EQ(p.interval(Side::Occlusion), 30);
     EXPECT_DOUBLE_EQ(p.ratio(Side::Plain), 5.0);
-    EXPECT_EQ(p.interval(Side::Plain), 80);
+    // plain would wait (5 - 1) / 0.05 = 80 frames, but it ran only in the run's first frames
+    // (not trusted, kTrustAfter): probed again within 2 kMinInterval frames.
+    EXPECT_EQ(p.interval(Side::Plain), 2 * AutoCullPolicy::kMinInterval);
     const auto c5 = p.next(true);
     EXPECT_EQ(c5.side, Side::Chc);
     EXPECT_TRUE(c5.probe);
@@ -242,6 +244,25 @@ TEST(AutoCullPolicy, APlainCostFromTheRunsSlowFirstFramesIsMeasuredAgainSoon) {
     ASSERT_GE(changed_at, 0);
     ASSERT_GE(back_at, 0);
     EXPECT_LE(back_at - changed_at, 2 * AutoCullPolicy::kMinInterval + 2);
+}
+
+// The same through two changes (plain -> hiz -> chc++, t62anim under load): plain's slow start
+// cost, carried over twice, still does not keep it unprobed.
+TEST(AutoCullPolicy, APlainCostFromTheSlowStartCarriedOverTwiceIsMeasuredAgainSoon) {
+    AutoCullPolicy p;
+    int last_change = -1, plain_probe = -1;
+    Side cur = p.current();
+    for (int i = 0; i < 80 && plain_probe < 0; ++i) {
+        const auto c = p.next(true);
+        if (c.probe && c.side == Side::Plain) plain_probe = i;
+        const double slow = i < 6 ? 5.0 : 1.0;  // the first frames: every side 5x slower
+        const double cost[4] = {18.0 * slow, 60.0 * slow, 30.0 * slow, 24.0 * slow};
+        p.learn(c, cost[c.side] * (c.side == Side::Hiz && c.probe ? 0.5 : 1.0), false);
+        if (p.current() != cur) last_change = i, cur = p.current();
+    }
+    ASSERT_GE(last_change, 0);
+    ASSERT_GE(plain_probe, 0);
+    EXPECT_LE(plain_probe - last_change, 2 * AutoCullPolicy::kMinInterval + 1);
 }
 
 TEST(AutoCullPolicy, ProbesAFarMoreExpensiveSideMoreRarely) {

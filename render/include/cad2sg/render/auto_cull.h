@@ -37,9 +37,10 @@
 ///    frames instead of 32: +29 % on the mean, none on the median); when the choice changes,
 ///    every other side's r is carried over to the new side (r * cost(old) / cost(new)) and it
 ///    is next probed after the interval that asks for, at least kMinInterval frames later (long
-///    coherent stretches are probed rarely, as max_tests follows the last batch count); a plain
-///    side left with fewer than 3 measured frames (the run's first, slow frames) is next probed
-///    at most 2 kMinInterval frames later;
+///    coherent stretches are probed rarely, as max_tests follows the last batch count); until
+///    the plain side has run after the first kTrustAfter frames (the run's first frames are
+///    slow for every side, and only plain runs there), its next probe is at most
+///    2 kMinInterval frames away;
 ///  * occlusion rate: a frame of the current non-plain side in which no test answered occluded
 ///    and no avoidance stage answered (an avoided test may have been an occluded one) paid for
 ///    its tests and gained nothing: the plain side is chosen at once; a probe of a non-plain side
@@ -118,6 +119,9 @@ public:
     /// 8x Hi-Z's, its second still 2.2x), and it is next probed kMaxInterval frames later (a cold
     /// frame overstates r: not the (r - 1) / kProbeBudget bound).
     static constexpr double kColdReject = 4.0;
+    /// The run's first frames (slow for every side): a plain cost measured only there is not
+    /// trusted (see the rule above).
+    static constexpr int64_t kTrustAfter = 2 * kMinInterval;
 
     struct Choice {
         Side side = Plain;
@@ -154,11 +158,13 @@ private:
     /// The least probe interval of a side r times the current side's cost: (r - 1) / kProbeBudget,
     /// at most kMaxCostlyInterval; 0 for r <= 1 (no bound).
     static int costly_interval(double r);
+    void cap_untrusted_plain();  ///< plain's next probe within 2 kMinInterval until plain_trusted_
 
     std::array<bool, kSides> enabled_{};
     Side current_ = Plain;
     double recent_[3] = {0.0, 0.0, 0.0};  ///< the current side's last frames' costs, ms (ring)
     int recent_n_ = 0;                    ///< frames in recent_ (ring position = n % 3)
+    bool plain_trusted_ = false;          ///< plain ran after the first kTrustAfter frames
     int second_ = -1;                     ///< this side's probe runs its second (deciding) frame next
     double first_r_ = -1.0;               ///< r of that probe's first frame
     std::array<double, kSides> ratio_{};
