@@ -338,7 +338,10 @@ void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
         const bool keeps_state = c.side == Hiz || c.side == Chc;
         const double r_decide = keeps_state ? r_min : r;
         if (r_decide >= 0.0 && r_decide < 1.0 - kHysteresis && !nothing) {
-            change_to(c.side, cost_ms);
+            // The new side's first cost: the frame r_decide came from (picker under load: Hi-Z
+            // taken on its 14 ms frame but costed at its slowed 35 ms one made CHC++, 17-20 ms,
+            // look cheaper).
+            change_to(c.side, keeps_state && first_cost_ > 0.0 ? std::min(cost_ms, first_cost_) : cost_ms);
             return;
         }
         if (r_min >= 0.0) ratio_[k] = r_min;
@@ -357,6 +360,7 @@ void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     if (!nothing && (cold || (r >= 0.0 && r < (keeps_state ? kRecheck : 1.0 - kHysteresis)))) {
         second_ = int(k);
         first_r_ = r;
+        first_cost_ = cost_ms;
         return;
     }
     confirm_choice(k);

@@ -214,6 +214,8 @@ TEST(AutoCullPolicy, OneSlowedFrameOfATwoFrameProbeNeitherRejectsNorBanishesTheS
         p.learn(c, cost, false);
     }
     EXPECT_EQ(p.current(), Side::Hiz);
+    // Hi-Z's cost is that of its cheaper frame: odt (6 ms) is 2x it, not 0.2x.
+    EXPECT_DOUBLE_EQ(p.ratio(Side::Occlusion), 2.0);
 
     AutoCullPolicy q(/*with_hiz=*/false, /*with_chc=*/false);
     play(q, 2, 10.0, 12.0, 12.0);  // plain current and measured, odt due next

@@ -167,6 +167,7 @@ private:
     bool plain_trusted_ = false;          ///< plain ran after the first kTrustAfter frames
     int second_ = -1;                     ///< this side's probe runs its second (deciding) frame next
     double first_r_ = -1.0;               ///< r of that probe's first frame
+    double first_cost_ = -1.0;            ///< ... and its cost, ms
     std::array<double, kSides> ratio_{};
     std::array<int, kSides> interval_{};
     std::array<int64_t, kSides> last_probe_{};  ///< frame of the side's last probe (or of leaving it)
