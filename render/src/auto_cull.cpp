@@ -290,8 +290,10 @@ void AutoCullPolicy::cap_untrusted_plain() {
     // f1anim's animation under load: timed frames 0-2 of every configuration 3-15x frames 3-19):
     // a plain cost from there, carried over at r = 5.3, kept vfc unprobed for 86 frames while
     // CHC++ ran at 1.3-1.4x vfc. Until plain has run after the first kTrustAfter frames, its next
-    // probe is at most 2 kMinInterval frames away (one frame more where it is far costlier).
-    if (!plain_trusted_) interval_[Plain] = std::min(interval_[Plain], 2 * kMinInterval);
+    // probe is at most 2 kMinInterval frames away. Not where plain is costlier than any slow
+    // start explains (r >= kSlowStart; picker: vfc 40x odt, a 330 ms frame for nothing).
+    if (!plain_trusted_ && ratio_[Plain] < kSlowStart)
+        interval_[Plain] = std::min(interval_[Plain], 2 * kMinInterval);
 }
 
 int AutoCullPolicy::costly_interval(double r) {

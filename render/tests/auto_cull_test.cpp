@@ -267,6 +267,19 @@ TEST(AutoCullPolicy, APlainCostFromTheSlowStartCarriedOverTwiceIsMeasuredAgainSo
     EXPECT_LE(plain_probe - last_change, 2 * AutoCullPolicy::kMinInterval + 1);
 }
 
+// ... but a plain side costlier than any slow start explains (picker: vfc 40x odt) keeps the
+// interval its r asks for.
+TEST(AutoCullPolicy, AnUntrustedPlainCostFarBeyondTheSlowStartKeepsItsLongInterval) {
+    AutoCullPolicy p(/*with_hiz=*/false, /*with_chc=*/false);
+    for (int i = 0; i < 4; ++i) {  // plain (unmeasured, measured), odt's two-frame probe
+        const auto c = p.next(true);
+        p.learn(c, c.side == Side::Plain ? 400.0 : 8.0, false);
+    }
+    ASSERT_EQ(p.current(), Side::Occlusion);
+    EXPECT_GE(p.ratio(Side::Plain), AutoCullPolicy::kSlowStart);
+    EXPECT_EQ(p.interval(Side::Plain), AutoCullPolicy::kMaxCostlyInterval);
+}
+
 TEST(AutoCullPolicy, ProbesAFarMoreExpensiveSideMoreRarely) {
     // Picker-like: odt 8 ms, plain 38x that, hiz 2x: plain is probed every kMaxCostlyInterval
     // frames once its cost is known, hiz every kMaxInterval.

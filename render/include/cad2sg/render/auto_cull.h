@@ -40,7 +40,7 @@
 ///    coherent stretches are probed rarely, as max_tests follows the last batch count); until
 ///    the plain side has run after the first kTrustAfter frames (the run's first frames are
 ///    slow for every side, and only plain runs there), its next probe is at most
-///    2 kMinInterval frames away;
+///    2 kMinInterval frames away, unless its r >= kSlowStart;
 ///  * occlusion rate: a frame of the current non-plain side in which no test answered occluded
 ///    and no avoidance stage answered (an avoided test may have been an occluded one) paid for
 ///    its tests and gained nothing: the plain side is chosen at once; a probe of a non-plain side
@@ -122,6 +122,8 @@ public:
     /// The run's first frames (slow for every side): a plain cost measured only there is not
     /// trusted (see the rule above).
     static constexpr int64_t kTrustAfter = 2 * kMinInterval;
+    /// ... unless plain's r reaches this: beyond the slow start's 3-15x (picker: vfc 40x odt).
+    static constexpr double kSlowStart = 16.0;
 
     struct Choice {
         Side side = Plain;
