@@ -17,7 +17,10 @@
 // (4 to 32, up to 128 for a side far more expensive) for up to two frames, the second of which
 // (no switch-in cost) changes the side when it beats the current side beyond a 5 % band, and a
 // frame of the current non-plain side that found nothing occluded sends auto to the plain side
-// at once. The cost of a frame = the
+// at once. On the plain side an occlusion-potential gate (OcclusionPotential: the share of the
+// frustum's parts whose screen box lies, tile by tile, behind nearer boxes) holds every probe
+// back while that share is below kGateShare: where nothing can be hidden auto runs vfc's work
+// and begins no GL query object. The cost of a frame = the
 // owner's wall time of it, clear to glFinish, when the owner reports one (bench:
 // FrameRunner::frame_done); else the CPU time of the side's traversal, its draws and queries and
 // a glFinish after them (so the GPU's work counts: llvmpipe rasterizes asynchronously). That
@@ -70,13 +73,14 @@ public:
             if (t) t->prepare(s);
         policy_ = AutoCullPolicy(with_hiz_, with_chc_);
         owner_times_ = waiting_ = false;
+        gate_open_ = true;
         last_occl_side_ = -1;
         last_occl_drawn_.clear();
     }
 
     void run(Frame& fr) override {
         // Without a test the occlusion side would test nothing: the policy keeps to Plain.
-        const AutoCullPolicy::Choice c = policy_.next(fr.has_test());
+        const AutoCullPolicy::Choice c = policy_.next(fr.has_test(), gate_open_);
         FrameStats& st = fr.stats();
         const uint64_t occluded0 = st.queries_occluded, saved0 = saved(st);
 
@@ -91,6 +95,8 @@ public:
         if (culls) {
             last_occl_side_ = c.side;
             last_occl_drawn_.assign(fr.drawn().begin(), fr.drawn().end());
+        } else if (fr.has_test()) {
+            gate(fr);
         }
         const bool found_nothing =
             c.side != AutoCullPolicy::Plain && st.queries_occluded == occluded0 && saved(st) == saved0;
@@ -122,6 +128,23 @@ public:
     }
 
 private:
+    /// The occlusion-potential gate (OcclusionPotential, auto_cull.h) on a plain frame's parts
+    /// (every part in the frustum): opens for the next frame when their occludable share
+    /// reaches kGateShare. Timed into the frame's auto_gate_ms (and so into its cost).
+    void gate(Frame& fr) {
+        const auto t0 = Clock::now();
+        boxes_.clear();
+        occluder_.clear();
+        for (const uint32_t p : fr.drawn()) {
+            boxes_.push_back(fr.screen_box(p));
+            occluder_.push_back(fr.is_transparent(p) ? 0 : 1);
+        }
+        const double share = potential_.share(boxes_, occluder_, fr.context().width, fr.context().height);
+        gate_open_ = share >= AutoCullPolicy::kGateShare;
+        FrameStats& st = fr.stats();
+        st.auto_occludable = share;
+        st.auto_gate_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    }
     static uint64_t saved(const FrameStats& st) {
         uint64_t n = 0;
         for (uint64_t v : st.saved) n += v;
@@ -137,9 +160,62 @@ private:
     bool last_nothing_ = false;
     int last_occl_side_ = -1;                ///< the non-plain side that ran last
     std::vector<uint32_t> last_occl_drawn_;  ///< the parts it drew
+    OcclusionPotential potential_;
+    bool gate_open_ = true;  ///< the last plain frame's occludable share reached kGateShare
+    std::vector<ScreenBox> boxes_;
+    std::vector<uint8_t> occluder_;
 };
 
 }  // namespace
+
+void OcclusionPotential::reset(int width, int height) {
+    width_ = std::max(width, 1);
+    height_ = std::max(height, 1);
+    tw_ = (width_ + kColumns - 1) / kColumns;
+    th_ = (height_ + kRows - 1) / kRows;
+    cols_ = (width_ + tw_ - 1) / tw_;
+    rows_ = (height_ + th_ - 1) / th_;
+    nearest_.assign(size_t(cols_) * size_t(rows_), 2.0);
+}
+
+void OcclusionPotential::add_occluder(const ScreenBox& b) {
+    if (!b.visible || nearest_.empty()) return;
+    // The tiles the rectangle covers wholly: tile c spans [c tw, min((c + 1) tw, W)).
+    const int c0 = int(std::ceil(b.min.x / tw_)), r0 = int(std::ceil(b.min.y / th_));
+    const int c1 = b.max.x >= width_ ? cols_ : std::min(cols_, int(std::floor(b.max.x / tw_)));
+    const int r1 = b.max.y >= height_ ? rows_ : std::min(rows_, int(std::floor(b.max.y / th_)));
+    for (int r = std::max(r0, 0); r < r1; ++r) {
+        double* row = nearest_.data() + size_t(r) * size_t(cols_);
+        for (int c = std::max(c0, 0); c < c1; ++c) row[c] = std::min(row[c], b.min_depth);
+    }
+}
+
+bool OcclusionPotential::occludable(const ScreenBox& b) const {
+    if (!b.visible || !(b.min_depth > 0.0) || nearest_.empty()) return false;
+    // The tiles the box touches (its pixel range), every one behind a nearer occluder.
+    const int c0 = std::clamp(b.x0 / tw_, 0, cols_ - 1), c1 = std::clamp((b.x1 - 1) / tw_, 0, cols_ - 1);
+    const int r0 = std::clamp(b.y0 / th_, 0, rows_ - 1), r1 = std::clamp((b.y1 - 1) / th_, 0, rows_ - 1);
+    for (int r = r0; r <= r1; ++r) {
+        const double* row = nearest_.data() + size_t(r) * size_t(cols_);
+        for (int c = c0; c <= c1; ++c)
+            if (!(row[c] < b.min_depth)) return false;
+    }
+    return true;
+}
+
+double OcclusionPotential::share(const std::vector<ScreenBox>& boxes, const std::vector<uint8_t>& occluder, int width,
+                                 int height) {
+    reset(width, height);
+    for (size_t k = 0; k < boxes.size(); ++k)
+        if (occluder.empty() || occluder[k]) add_occluder(boxes[k]);
+    size_t n = 0, hidden = 0;
+    for (const ScreenBox& b : boxes) {
+        if (!b.visible) continue;
+        ++n;
+        hidden += occludable(b);
+    }
+    return n ? double(hidden) / double(n) : 0.0;
+}
 
 AutoCullPolicy::AutoCullPolicy(bool with_hiz, bool with_chc) {
     enabled_ = {true, true, with_hiz, with_chc};
@@ -148,10 +224,13 @@ AutoCullPolicy::AutoCullPolicy(bool with_hiz, bool with_chc) {
     last_probe_.fill(std::numeric_limits<int64_t>::min() / 2);  // never probed: due at once
 }
 
-AutoCullPolicy::Choice AutoCullPolicy::next(bool can_occlude) const {
+AutoCullPolicy::Choice AutoCullPolicy::next(bool can_occlude, bool occludable) const {
     if (!can_occlude) return {Plain, false};
     if (second_ >= 0) return {Side(second_), true};
     if (recent_n_ == 0) return {current_, false};  // the current side's cost is not known yet
+    // The gate: nothing in the frustum can be hidden, no occlusion side can pay; the due probes
+    // wait until the gate opens (a side never probed stays due).
+    if (current_ == Plain && !occludable) return {Plain, false};
     int best = -1;
     for (int k = 0; k < kSides; ++k) {
         if (k == current_ || !enabled_[size_t(k)] || frames_ - last_probe_[size_t(k)] < interval_[size_t(k)]) continue;
@@ -189,6 +268,7 @@ void AutoCullPolicy::change_to(Side k, double cost_ms) {
     // for nothing; and with four sides, probing all three again 4 frames after each change
     // made half of f1anim's 20 frames probes). A side never probed stays due at once.
     const double scale = cur > 0.0 && cost_ms > 0.0 ? cur / cost_ms : -1.0;
+
     if (scale > 0.0) ratio_[size_t(old)] = scale;
     if (cost_ms <= 0.0) ratio_[size_t(old)] = std::max(ratio_[size_t(old)], 1.0 + kHysteresis);  // found nothing
     for (int j = 0; j < kSides; ++j) {
@@ -199,9 +279,21 @@ void AutoCullPolicy::change_to(Side k, double cost_ms) {
         last_probe_[u] = frames_;
     }
     ratio_[size_t(k)] = -1.0;
+    cap_untrusted_plain();
     second_ = -1;
     recent_n_ = 0;
     if (cost_ms > 0.0) recent_[recent_n_++] = cost_ms;  // the probe was the new side
+}
+
+void AutoCullPolicy::cap_untrusted_plain() {
+    // The plain side runs the run's first frames, which are slow for every side (measured,
+    // f1anim's animation under load: timed frames 0-2 of every configuration 3-15x frames 3-19):
+    // a plain cost from there, carried over at r = 5.3, kept vfc unprobed for 86 frames while
+    // CHC++ ran at 1.3-1.4x vfc. Until plain has run after the first kTrustAfter frames, its next
+    // probe is at most 2 kMinInterval frames away. Not where plain is costlier than any slow
+    // start explains (r >= kSlowStart; picker: vfc 40x odt, a 330 ms frame for nothing).
+    if (!plain_trusted_ && ratio_[Plain] < kSlowStart)
+        interval_[Plain] = std::min(interval_[Plain], 2 * kMinInterval);
 }
 
 int AutoCullPolicy::costly_interval(double r) {
@@ -213,10 +305,12 @@ void AutoCullPolicy::confirm_choice(size_t k) {
     int iv = std::min(kMaxInterval, 2 * interval_[k]);
     iv = std::max(iv, costly_interval(ratio_[k]));
     interval_[k] = iv;
+    cap_untrusted_plain();
 }
 
 void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     ++frames_;
+    if (c.side == Plain && frames_ > kTrustAfter) plain_trusted_ = true;
     const bool nothing = c.side != Plain && found_nothing;
     if (!c.probe) {
         // The very first frame pays the one-time costs of the GL and the runner (measured on
@@ -236,10 +330,23 @@ void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     if (r >= 0.0) ratio_[k] = r;
     if (second_ == int(k)) {  // the deciding frame: k ran the frame before, no switch-in paid
         second_ = -1;
-        if (r >= 0.0 && r < 1.0 - kHysteresis && !nothing) {
-            change_to(c.side, cost_ms);
+        // A shared machine only ever adds time to a frame: the cheaper of the probe's two frames
+        // is the better estimate of k. For a side with kept state (whose first frame may lie
+        // above the band) it decides; for every side it bounds the next probe's interval, so
+        // one slowed frame does not push k's next probe (r - 1) / kProbeBudget frames away
+        // (measured, picker orbit under load: Hi-Z's probe frames 17 and 63 ms against odt's
+        // 33, Hi-Z rejected for 80 frames while it was the best fixed mode).
+        const double r_min = r >= 0.0 && first_r_ >= 0.0 ? std::min(r, first_r_) : r;
+        const bool keeps_state = c.side == Hiz || c.side == Chc;
+        const double r_decide = keeps_state ? r_min : r;
+        if (r_decide >= 0.0 && r_decide < 1.0 - kHysteresis && !nothing) {
+            // The new side's first cost: the frame r_decide came from (picker under load: Hi-Z
+            // taken on its 14 ms frame but costed at its slowed 35 ms one made CHC++, 17-20 ms,
+            // look cheaper).
+            change_to(c.side, keeps_state && first_cost_ > 0.0 ? std::min(cost_ms, first_cost_) : cost_ms);
             return;
         }
+        if (r_min >= 0.0) ratio_[k] = r_min;
         confirm_choice(k);
         return;
     }
@@ -248,8 +355,14 @@ void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     // (or when it found nothing occluded); else the next frame decides. A side without kept
     // state (plain, odt) changes only after two frames in a row below the band.
     const bool keeps_state = c.side == Hiz || c.side == Chc;
+    if (!nothing && cold && r >= kColdReject) {  // beyond any one-time cost measured
+        interval_[k] = kMaxInterval;
+        return;
+    }
     if (!nothing && (cold || (r >= 0.0 && r < (keeps_state ? kRecheck : 1.0 - kHysteresis)))) {
         second_ = int(k);
+        first_r_ = r;
+        first_cost_ = cost_ms;
         return;
     }
     confirm_choice(k);
@@ -262,7 +375,8 @@ void add_auto_technique(std::vector<Technique>& t) {
     a.needs_gl = true;
     a.needs_test = true;
     a.help = "auto[:f2b|:nochc|:nohiz] occlusion work only where it pays: per frame the plain traversal, odt "
-             "(f2b), hiz or chc++, chosen from the measured cost of each, the others probed now and then; nochc "
+             "(f2b), hiz or chc++, chosen from the measured cost of each, the others probed now and then (not while "
+             "too few parts in the frustum lie behind nearer ones); nochc "
              "leaves chc++ out, nohiz both hiz and chc++ (docs/pay-only.md)";
     a.make_traversal = [](const std::string& arg, const TechniqueEnv& env) -> std::unique_ptr<Traversal> {
         if (arg.empty())

@@ -74,11 +74,13 @@ TEST(AutoCullPolicy, StartsPlainProbesEachOtherSideEarlyAndChangesAfterTwoProbes
     p.learn(c4, 2.0, false);
     EXPECT_EQ(p.current(), Side::Hiz);
     // The others' ratios carried over to hiz: odt 5 / 2 = 2.5 (probed in (2.5 - 1) / 0.05 = 30
-    // frames), plain 2 * 2.5 = 5 (80 frames); chc++, never run, is due at once.
+    // frames), plain 2 * 2.5 = 5; chc++, never run, is due at once.
     EXPECT_DOUBLE_EQ(p.ratio(Side::Occlusion), 2.5);
     EXPECT_EQ(p.interval(Side::Occlusion), 30);
     EXPECT_DOUBLE_EQ(p.ratio(Side::Plain), 5.0);
-    EXPECT_EQ(p.interval(Side::Plain), 80);
+    // plain would wait (5 - 1) / 0.05 = 80 frames, but it ran only in the run's first frames
+    // (not trusted, kTrustAfter): probed again within 2 kMinInterval frames.
+    EXPECT_EQ(p.interval(Side::Plain), 2 * AutoCullPolicy::kMinInterval);
     const auto c5 = p.next(true);
     EXPECT_EQ(c5.side, Side::Chc);
     EXPECT_TRUE(c5.probe);
@@ -137,6 +139,29 @@ TEST(AutoCullPolicy, ASidesFirstFrameEverDoesNotRejectIt) {
     EXPECT_NEAR(p.ratio(Side::Occlusion), 12.0 / 8.5, 1e-9);
 }
 
+// Bigcity's walk (quiet machine): CHC++'s first frame ever cost 8x Hi-Z's, its second 2.2x.
+// Beyond kColdReject one cold frame rejects a side never run; its next probe comes
+// kMaxInterval frames later (a cold frame overstates r).
+TEST(AutoCullPolicy, AFirstFrameEverFarBeyondAnyOneTimeCostRejectsTheSide) {
+    AutoCullPolicy p;
+    int chc_frames = 0, first_chc = -1, second_chc = -1;
+    for (int i = 0; i < 60; ++i) {
+        const auto c = p.next(true);
+        double cost = c.side == Side::Plain ? 40.0 : (c.side == Side::Occlusion ? 12.0 : 9.0);
+        if (c.side == Side::Chc) {
+            cost = chc_frames == 0 ? 74.0 : 20.0;
+            (chc_frames == 0 ? first_chc : second_chc) = i;
+            ++chc_frames;
+        }
+        p.learn(c, cost, false);
+        if (second_chc >= 0) break;
+    }
+    EXPECT_EQ(p.current(), Side::Hiz);
+    ASSERT_GE(first_chc, 0);
+    ASSERT_GE(second_chc, 0);
+    EXPECT_EQ(second_chc - first_chc, AutoCullPolicy::kMaxInterval + 1);  // one frame, then 32 later
+}
+
 // A side that ran before pays a switch-in on its probe's first frame (a resumed state: Hi-Z's
 // phase 1 draws another side's set): up to kRecheck times the current cost there, the second
 // frame decides; beyond kRecheck one frame rejects it.
@@ -167,6 +192,92 @@ TEST(AutoCullPolicy, TheSecondFrameOfAProbeDecidesUnlessTheFirstIsFarTooCostly) 
             EXPECT_GE(hiz_frames, 1) << first;
         }
     }
+}
+
+// A shared machine only adds time: one slowed probe frame neither rejects a side with kept state
+// whose other probe frame was cheap, nor pushes any side's next probe (r - 1) / kProbeBudget
+// frames away (picker under load: Hi-Z's probe frames 17 and 63 ms against odt's 33).
+TEST(AutoCullPolicy, OneSlowedFrameOfATwoFrameProbeNeitherRejectsNorBanishesTheSide) {
+    AutoCullPolicy p(/*with_hiz=*/true, /*with_chc=*/false);
+    play(p, 40, 10.0, 6.0, 9.0);  // odt; hiz probed and rejected before (kept state)
+    ASSERT_EQ(p.current(), Side::Occlusion);
+    for (int i = 0; i < 80 && p.current() == Side::Occlusion; ++i) {
+        const auto c = p.next(true);
+        double cost = c.side == Side::Plain ? 10.0 : 6.0;
+        if (c.side == Side::Hiz) {
+            p.learn(c, 3.0, false);  // first frame: half odt's cost
+            const auto c2 = p.next(true);
+            ASSERT_EQ(c2.side, Side::Hiz);
+            p.learn(c2, 30.0, false);  // second frame slowed 10x by the machine
+            break;
+        }
+        p.learn(c, cost, false);
+    }
+    EXPECT_EQ(p.current(), Side::Hiz);
+    // Hi-Z's cost is that of its cheaper frame: odt (6 ms) is 2x it, not 0.2x.
+    EXPECT_DOUBLE_EQ(p.ratio(Side::Occlusion), 2.0);
+
+    AutoCullPolicy q(/*with_hiz=*/false, /*with_chc=*/false);
+    play(q, 2, 10.0, 12.0, 12.0);  // plain current and measured, odt due next
+    auto c = q.next(true);
+    ASSERT_EQ(c.side, Side::Occlusion);
+    q.learn(c, 5.0, false);  // below the band
+    c = q.next(true);
+    ASSERT_EQ(c.side, Side::Occlusion);
+    q.learn(c, 50.0, false);  // slowed 5x: odt (no kept state) is not taken on one frame ...
+    EXPECT_EQ(q.current(), Side::Plain);
+    EXPECT_LE(q.interval(Side::Occlusion), AutoCullPolicy::kMaxInterval);  // ... nor banished
+    EXPECT_DOUBLE_EQ(q.ratio(Side::Occlusion), 0.5);
+}
+
+// f1anim under load: the run's first frames are slow for every side, and the plain side's cost
+// is measured there only (then the probes run). Carried over to the side it changed to, that
+// cost must not keep plain unprobed: it is probed again within 2 kMinInterval frames.
+TEST(AutoCullPolicy, APlainCostFromTheRunsSlowFirstFramesIsMeasuredAgainSoon) {
+    AutoCullPolicy p(/*with_hiz=*/false, /*with_chc=*/false);
+    int changed_at = -1, back_at = -1;
+    for (int i = 0; i < 80 && back_at < 0; ++i) {
+        const auto c = p.next(true);
+        const double cost = c.side == Side::Plain ? (i < 2 ? 100.0 : 18.0) : 25.0;
+        p.learn(c, cost, false);
+        if (changed_at < 0 && p.current() == Side::Occlusion) changed_at = i;
+        if (changed_at >= 0 && p.current() == Side::Plain) back_at = i;
+    }
+    ASSERT_GE(changed_at, 0);
+    ASSERT_GE(back_at, 0);
+    EXPECT_LE(back_at - changed_at, 2 * AutoCullPolicy::kMinInterval + 2);
+}
+
+// The same through two changes (plain -> hiz -> chc++, t62anim under load): plain's slow start
+// cost, carried over twice, still does not keep it unprobed.
+TEST(AutoCullPolicy, APlainCostFromTheSlowStartCarriedOverTwiceIsMeasuredAgainSoon) {
+    AutoCullPolicy p;
+    int last_change = -1, plain_probe = -1;
+    Side cur = p.current();
+    for (int i = 0; i < 80 && plain_probe < 0; ++i) {
+        const auto c = p.next(true);
+        if (c.probe && c.side == Side::Plain) plain_probe = i;
+        const double slow = i < 6 ? 5.0 : 1.0;  // the first frames: every side 5x slower
+        const double cost[4] = {18.0 * slow, 60.0 * slow, 30.0 * slow, 24.0 * slow};
+        p.learn(c, cost[c.side] * (c.side == Side::Hiz && c.probe ? 0.5 : 1.0), false);
+        if (p.current() != cur) last_change = i, cur = p.current();
+    }
+    ASSERT_GE(last_change, 0);
+    ASSERT_GE(plain_probe, 0);
+    EXPECT_LE(plain_probe - last_change, 2 * AutoCullPolicy::kMinInterval + 1);
+}
+
+// ... but a plain side costlier than any slow start explains (picker: vfc 40x odt) keeps the
+// interval its r asks for.
+TEST(AutoCullPolicy, AnUntrustedPlainCostFarBeyondTheSlowStartKeepsItsLongInterval) {
+    AutoCullPolicy p(/*with_hiz=*/false, /*with_chc=*/false);
+    for (int i = 0; i < 4; ++i) {  // plain (unmeasured, measured), odt's two-frame probe
+        const auto c = p.next(true);
+        p.learn(c, c.side == Side::Plain ? 400.0 : 8.0, false);
+    }
+    ASSERT_EQ(p.current(), Side::Occlusion);
+    EXPECT_GE(p.ratio(Side::Plain), AutoCullPolicy::kSlowStart);
+    EXPECT_EQ(p.interval(Side::Plain), AutoCullPolicy::kMaxCostlyInterval);
 }
 
 TEST(AutoCullPolicy, ProbesAFarMoreExpensiveSideMoreRarely) {
@@ -234,6 +345,78 @@ TEST(AutoCullPolicy, ANonPlainFrameThatFoundNothingSendsItToThePlainSideAtOnce) 
         q.learn(c, c.side == Side::Plain ? 10.0 : 1.0, c.side != Side::Plain);
     }
     EXPECT_EQ(q.current(), Side::Plain);
+}
+
+// The occlusion-potential gate: while the current side is plain and the last plain frame found
+// no box that nearer boxes could hide, no side is probed; a side never probed is probed on the
+// first frame the gate opens; a non-plain current side is not gated (its own frames measure).
+TEST(AutoCullPolicy, AClosedGateKeepsThePlainSideWithoutAnyProbe) {
+    AutoCullPolicy p;
+    for (int i = 0; i < 300; ++i) {
+        const auto c = p.next(true, /*occludable=*/false);
+        EXPECT_EQ(c.side, Side::Plain) << i;
+        EXPECT_FALSE(c.probe) << i;
+        p.learn(c, 10.0, false);
+    }
+    EXPECT_EQ(p.ratio(), -1.0);  // nothing probed
+    const auto c = p.next(true, /*occludable=*/true);
+    EXPECT_EQ(c.side, Side::Occlusion);  // never probed: due at once
+    EXPECT_TRUE(c.probe);
+
+    AutoCullPolicy q;
+    play(q, 40, 10.0, 5.0, 7.0);
+    ASSERT_EQ(q.current(), Side::Occlusion);
+    int probes = 0;
+    for (int i = 0; i < 200; ++i) {  // the gate says closed; odt's frames still decide
+        const auto d = q.next(true, false);
+        probes += d.probe;
+        q.learn(d, d.side == Side::Occlusion ? 5.0 : 10.0, false);
+    }
+    EXPECT_EQ(q.current(), Side::Occlusion);
+    EXPECT_GT(probes, 0);
+}
+
+TEST(OcclusionPotential, ABoxWhollyBehindANearerOneIsOccludableOneBesideItIsNot) {
+    const int w = 640, h = 480;  // 10 x 10 pixel tiles
+    auto box = [](double x0, double y0, double x1, double y1, double depth) {
+        ScreenBox b;
+        b.min = {x0, y0};
+        b.max = {x1, y1};
+        b.x0 = int(std::floor(x0)), b.y0 = int(std::floor(y0));
+        b.x1 = int(std::ceil(x1)), b.y1 = int(std::ceil(y1));
+        b.min_depth = depth;
+        b.visible = true;
+        return b;
+    };
+    const ScreenBox wall = box(105, 100, 400, 300, 0.3);  // tile column 10 = [100, 110) partly covered
+    const ScreenBox behind = box(150, 150, 250, 250, 0.6);    // inside the wall's rectangle, farther
+    const ScreenBox in_front = box(150, 150, 250, 250, 0.2);  // same rectangle, nearer than the wall
+    const ScreenBox beside = box(420, 150, 500, 250, 0.6);    // next to it
+    const ScreenBox edge = box(350, 150, 450, 250, 0.6);      // half behind the wall
+    const ScreenBox fringe = box(106, 150, 200, 250, 0.6);  // inside the wall, in its partly covered tile column
+    OcclusionPotential g;
+    g.reset(w, h);
+    g.add_occluder(wall);
+    EXPECT_TRUE(g.occludable(behind));
+    EXPECT_FALSE(g.occludable(in_front));
+    EXPECT_FALSE(g.occludable(beside));
+    EXPECT_FALSE(g.occludable(edge));
+    EXPECT_FALSE(g.occludable(fringe));  // tiles, not pixels: conservative towards "not occludable"
+    EXPECT_FALSE(g.occludable(wall));    // never behind itself
+    ScreenBox near_plane = behind;
+    near_plane.min_depth = 0.0;  // crosses the near plane: never hidden
+    EXPECT_FALSE(g.occludable(near_plane));
+    // Two occluders side by side cover what neither covers alone, tile by tile.
+    g.reset(w, h);
+    g.add_occluder(box(100, 100, 300, 300, 0.3));
+    g.add_occluder(box(300, 100, 500, 300, 0.4));
+    EXPECT_TRUE(g.occludable(box(250, 150, 350, 250, 0.5)));
+    EXPECT_FALSE(g.occludable(box(250, 150, 350, 250, 0.35)));  // nearer than the right one
+    // share(): the occluder flags (a transparent part never occludes).
+    const std::vector<ScreenBox> boxes = {wall, behind, beside, edge};
+    EXPECT_DOUBLE_EQ(g.share(boxes, {}, w, h), 0.25);
+    EXPECT_DOUBLE_EQ(g.share(boxes, {0, 1, 1, 1}, w, h), 0.0);
+    EXPECT_DOUBLE_EQ(g.share({}, {}, w, h), 0.0);
 }
 
 TEST(AutoCullPolicy, WithoutHizOnlyPlainAndOcclusionRun) {
@@ -360,10 +543,10 @@ TEST_F(PayOnlyGl, AutoLearnsFromTheOwnersFrameTimes) {
     }
     // Frames 0 and 1 plain (frame 0, the first ever, is not measured), 2 a probe of odt, 3 its
     // deciding frame: odt; 4 and 5 the same for hiz (the city's walk hides most blocks, so
-    // odt's queries and hiz's pyramid find occluded boxes); 6 and 7 chc++ (never run: a second
-    // frame, 4x hiz's cost: rejected); then hiz: plain (4x hiz) and odt (2x) are next probed
-    // 60 and 20 frames after the change.
-    const std::vector<int> expect = {0, 0, 1, 1, 2, 2, 3, 3, 2, 2, 2, 2};
+    // odt's queries and hiz's pyramid find occluded boxes); 6 chc++ (never run, 4x hiz's cost:
+    // kColdReject, rejected on that frame); then hiz: plain (4x hiz) and odt (2x) are next
+    // probed 60 and 20 frames after the change.
+    const std::vector<int> expect = {0, 0, 1, 1, 2, 2, 3, 2, 2, 2, 2, 2};
     EXPECT_EQ(sides, expect);
 }
 
@@ -438,6 +621,41 @@ TEST_F(PayOnlyGl, OdtAndChcStopQueryingWhereNothingIsOccluded) {
             EXPECT_GE(zero_max_tests, frames - 2) << spec;
         }
     }
+}
+
+// The gate on a view where nothing is occluded (the parts spread out, issue 15's "never more
+// than 5 % slower than vfc"): auto stays on the plain side from the first frame, probes no
+// side, begins no GL query object in any frame, and draws what --cull none draws.
+TEST_F(PayOnlyGl, AutoWhereNothingCanBeOccludedBeginsNoQueryObject) {
+    const Scene parts = make_parts_scene(60);
+    const int w = 96, h = 72;
+    const CameraPath orbit = CameraPath::orbit(parts.world_bounds[0], {0, 1, 0});
+    SceneRenderer r(parts);
+    Framebuffer ref_fb(w, h), fb(w, h);
+    FrameRunner none(parts, &r, "none"), run(parts, &r, "vfc,auto"), odt(parts, &r, "vfc,odt");
+    int64_t diff = 0;
+    uint64_t queries = 0, occluded = 0;
+    double share = 0.0;
+    const int frames = 20;
+    for (int i = 0; i < frames; ++i) {
+        FrameContext f = FrameContext::make(parts, with_clip_planes(orbit.frame(i, frames), parts.world_bounds[0]), w, h);
+        f.frame = i;
+        const testref::NoneReference ref = testref::render_none_reference(none, r, ref_fb, f);
+        fb.bind();
+        const FrameStats st = run.run(f);
+        run.frame_done(2.0);
+        diff += count_differing_pixels_except_ties(fb.read(), ref.first, ref.last, nullptr);
+        EXPECT_EQ(st.auto_side, 0) << "frame " << i;
+        EXPECT_FALSE(st.auto_probe) << "frame " << i;
+        queries += st.gl_queries;
+        EXPECT_GE(st.auto_occludable, 0.0) << "frame " << i;  // the gate ran on every frame
+        share = std::max(share, st.auto_occludable);
+        occluded += odt.run(f).queries_occluded;  // the path hides nothing: odt finds nothing
+    }
+    EXPECT_EQ(diff, 0);
+    EXPECT_EQ(queries, 0u);
+    EXPECT_LT(share, AutoCullPolicy::kGateShare);
+    EXPECT_EQ(occluded, 0u);
 }
 
 TEST_F(PayOnlyGl, NoQueryObjectsWithoutAnOcclusionStage) {

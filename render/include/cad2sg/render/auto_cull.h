@@ -23,10 +23,13 @@
 ///    another side's set. So the first frame only rejects k when it found nothing occluded or
 ///    (k ran before) r >= kRecheck (Hi-Z, CHC++) or r >= 1 - kHysteresis (plain, odt: no
 ///    switch-in, two frames in a row below the band against noise); otherwise k runs a second
-///    frame, whose r decides: the side changes to k when r < 1 - kHysteresis; inside the band
-///    the choice stays. (The former rule, two probe frames in a row below the
+///    frame, whose r decides: the side changes to k when r < 1 - kHysteresis (for Hi-Z and
+///    CHC++: the smaller r of the two frames, as a shared machine only adds time to a frame);
+///    inside the band the choice stays; a rejected k's interval bound below uses the smaller r
+///    of its two frames. (The former rule, two probe frames in a row below the
 ///    band, rejected on the first frame: one cold Hi-Z frame at r = 1.85 kept auto on odt
-///    for 18 frames of bigcity's walk, 2.2x Hi-Z's frame time.);
+///    for 18 frames of bigcity's walk, 2.2x Hi-Z's frame time.) Only a first frame ever with
+///    r >= kColdReject rejects a side never run (next probe kMaxInterval frames later);
 ///  * interval(k) starts at kMinInterval, doubles up to kMaxInterval each time a probe of k
 ///    confirms the choice, and is at least (r(k) - 1) / kProbeBudget (at most kMaxCostlyInterval):
 ///    probing a side r times as expensive adds about kProbeBudget to the mean frame time, or
@@ -34,16 +37,71 @@
 ///    frames instead of 32: +29 % on the mean, none on the median); when the choice changes,
 ///    every other side's r is carried over to the new side (r * cost(old) / cost(new)) and it
 ///    is next probed after the interval that asks for, at least kMinInterval frames later (long
-///    coherent stretches are probed rarely, as max_tests follows the last batch count);
+///    coherent stretches are probed rarely, as max_tests follows the last batch count); until
+///    the plain side has run after the first kTrustAfter frames (the run's first frames are
+///    slow for every side, and only plain runs there), its next probe is at most
+///    2 kMinInterval frames away, unless its r >= kSlowStart;
 ///  * occlusion rate: a frame of the current non-plain side in which no test answered occluded
 ///    and no avoidance stage answered (an avoided test may have been an occluded one) paid for
 ///    its tests and gained nothing: the plain side is chosen at once; a probe of a non-plain side
-///    that found nothing never counts as beyond the band.
+///    that found nothing never counts as beyond the band;
+///  * the occlusion-potential gate (OcclusionPotential below): after every plain frame, the share
+///    of its parts (every part in the frustum) whose screen box lies, tile by tile, behind nearer
+///    parts' boxes. While the current side is plain and that share is below kGateShare, no
+///    other side is probed (the due probes wait; the frame runs plain): no test, no GL query
+///    object, no pyramid. The measured-cost rule above decides everything else. kGateShare =
+///    0.45 from the shares measured on plain frames (800x600, 20 frames each, docs/pay-only.md):
+///    where every occlusion side lost to vfc the share stayed at or below 0.33
+///    (synthetic:parts:60 orbit, nothing occluded: 0.00-0.23; bigcity from above, every side
+///    1.2-3x vfc: 0.31-0.33); where a side won or came within 10 % it was 0.59 or more (city
+///    walk 0.59-0.98, bigcity walk 0.89-1.00, picker orbit 0.93-1.00, f1anim 1.00). Its cost:
+///    the projection of the frustum's parts (Frame::screen_box) and two passes over their tiles,
+///    measured 0.01 ms (60 parts), 0.8 ms (bigcity walk, 5,600 parts: under 1 % of a vfc frame)
+///    and 3.4 ms (bigcity from above, 30,000 parts: under 2 %).
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
+
+#include "cad2sg/render/screen_box.h"
 
 namespace cad2sg::render {
+
+/// The occlusion-potential gate of `--cull auto` (issue 15): a cheap CPU estimate, from the
+/// screen boxes of the parts in the frustum (what a plain frame draws), of whether an occlusion
+/// test could find anything occluded at all. A part can only be culled by occlusion when its
+/// screen box lies wholly behind nearer parts; where no box does (the parts spread out, a view
+/// into the open) every test answers visible and every side but the plain one only pays.
+///
+/// Tile grid: kColumns x kRows tiles of ceil(W / kColumns) x ceil(H / kRows) pixels (800x600:
+/// 13 x 13 pixel tiles, 62 x 47 used), from the bottom-left pixel as ScreenBox. Per tile the
+/// nearest window depth (ScreenBox::min_depth) of the occluder boxes that cover the whole tile.
+/// A box is **occludable** when every tile it touches is covered by an occluder box whose nearest
+/// depth is strictly nearer than the box's own nearest depth (a box crossing the near plane,
+/// depth 0, never is). Necessary for occlusion by the boxes' rectangles (not sufficient: a box
+/// is larger than its part, and "nearest point nearer" is not "in front"), so the estimate errs
+/// towards probing; coarse tiles err the other way only for boxes whose border tiles are partly
+/// uncovered. share() = occludable boxes / boxes. Cost: the tiles the boxes touch (two passes),
+/// plus the caller's projection of each box (Frame::screen_box, cached per frame).
+class OcclusionPotential {
+public:
+    static constexpr int kColumns = 64;
+    static constexpr int kRows = 48;
+    /// Starts a frame of a `width` x `height` viewport: no occluder.
+    void reset(int width, int height);
+    /// Adds the screen box of an opaque part as an occluder (transparent parts never occlude).
+    void add_occluder(const ScreenBox& b);
+    /// True when `b` lies wholly, tile by tile, behind nearer occluders (see the class comment).
+    [[nodiscard]] bool occludable(const ScreenBox& b) const;
+    /// The share of `boxes` (invisible ones skipped) that are occludable, with every box marked
+    /// in `occluder` (same length; empty = all) added as an occluder first; 0 without a box.
+    [[nodiscard]] double share(const std::vector<ScreenBox>& boxes, const std::vector<uint8_t>& occluder,
+                               int width, int height);
+
+private:
+    int width_ = 0, height_ = 0, tw_ = 1, th_ = 1, cols_ = 0, rows_ = 0;
+    std::vector<double> nearest_;  ///< per tile: nearest depth of an occluder covering it; 2 = none
+};
 
 class AutoCullPolicy {
 public:
@@ -56,6 +114,16 @@ public:
     static constexpr double kHysteresis = 0.05;    ///< r must beat 1 by 5 % to change the side
     /// A probe's first frame (switch-in) with r below this gets a second frame that decides.
     static constexpr double kRecheck = 2.0;
+    /// The first frame ever of a side with r at or above this rejects it at once (its one-time
+    /// costs were measured at up to 2.6x its later frames; bigcity's walk: CHC++'s first frame
+    /// 8x Hi-Z's, its second still 2.2x), and it is next probed kMaxInterval frames later (a cold
+    /// frame overstates r: not the (r - 1) / kProbeBudget bound).
+    static constexpr double kColdReject = 4.0;
+    /// The run's first frames (slow for every side): a plain cost measured only there is not
+    /// trusted (see the rule above).
+    static constexpr int64_t kTrustAfter = 2 * kMinInterval;
+    /// ... unless plain's r reaches this: beyond the slow start's 3-15x (picker: vfc 40x odt).
+    static constexpr double kSlowStart = 16.0;
 
     struct Choice {
         Side side = Plain;
@@ -65,8 +133,14 @@ public:
     /// (`auto:nohiz` and `auto:nochc`).
     explicit AutoCullPolicy(bool with_hiz = true, bool with_chc = true);
 
+    /// The occlusion-potential gate: the least OcclusionPotential::share of the last plain
+    /// frame for which a plain current side probes another side (see the rule above).
+    static constexpr double kGateShare = 0.45;
+
     /// The side of the next frame. `can_occlude` false (no test): always Plain, no probe.
-    [[nodiscard]] Choice next(bool can_occlude) const;
+    /// `occludable` false (the gate: the last plain frame's occludable share was below
+    /// kGateShare): while the current side is Plain, no other side is probed.
+    [[nodiscard]] Choice next(bool can_occlude, bool occludable = true) const;
     /// The frame chosen by next() cost `cost_ms` (> 0); `found_nothing`: it ran a non-plain side
     /// and no test answered occluded and no avoidance stage answered.
     void learn(Choice c, double cost_ms, bool found_nothing);
@@ -86,12 +160,16 @@ private:
     /// The least probe interval of a side r times the current side's cost: (r - 1) / kProbeBudget,
     /// at most kMaxCostlyInterval; 0 for r <= 1 (no bound).
     static int costly_interval(double r);
+    void cap_untrusted_plain();  ///< plain's next probe within 2 kMinInterval until plain_trusted_
 
     std::array<bool, kSides> enabled_{};
     Side current_ = Plain;
     double recent_[3] = {0.0, 0.0, 0.0};  ///< the current side's last frames' costs, ms (ring)
     int recent_n_ = 0;                    ///< frames in recent_ (ring position = n % 3)
+    bool plain_trusted_ = false;          ///< plain ran after the first kTrustAfter frames
     int second_ = -1;                     ///< this side's probe runs its second (deciding) frame next
+    double first_r_ = -1.0;               ///< r of that probe's first frame
+    double first_cost_ = -1.0;            ///< ... and its cost, ms
     std::array<double, kSides> ratio_{};
     std::array<int, kSides> interval_{};
     std::array<int64_t, kSides> last_probe_{};  ///< frame of the side's last probe (or of leaving it)
