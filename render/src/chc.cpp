@@ -36,6 +36,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "cad2sg/graph/errors.h"
 #include "cad2sg/render/chc.h"
@@ -84,6 +85,8 @@ public:
         run_ = 1;
         scene_ = &s;
         gathered_.fill(0);
+        quiet_runs_ = 0;
+        quiet_until_ = 0;
     }
 
     /// `auto` ran another side the frame before: its drawn parts (and their ancestors) become
@@ -125,6 +128,12 @@ public:
         vq_.clear();
         qhead_ = 0;
         invisible_pending_ = 0;
+        occluded_run_ = 0;
+        // Quiet (kQuietMax): re-queries of visible leaves wait for the quiet interval's end,
+        // then at most kGatherMax of them go on that run.
+        requery_budget_ = quiet_runs_ == 0 ? std::numeric_limits<uint32_t>::max()
+                                           : (cur_ >= quiet_until_ ? kGatherMax : 0u);
+        const uint64_t tests0 = fr.stats().queries;
         f2b_.push(TraversalEntry::root(fr));
         for (;;) {
             // Results that are ready; wait for one only when nothing else is left.
@@ -172,6 +181,16 @@ public:
             }
             if (qhead_ >= queue_.size()) break;
         }
+        // A run whose tests found nothing occluded: the next quiet interval is 4, 8, then
+        // kQuietMax runs; an occluded answer ends it.
+        if (occluded_run_ > 0) {
+            quiet_runs_ = 0;
+            quiet_until_ = 0;
+        } else if (fr.stats().queries > tests0) {
+            quiet_runs_ = std::min(quiet_runs_ + 1, 16);
+            if (cur_ >= quiet_until_)
+                quiet_until_ = cur_ + std::min<int64_t>(int64_t(4) << std::min(quiet_runs_ - 1, 8), kQuietMax);
+        }
     }
 
 private:
@@ -214,6 +233,16 @@ private:
     /// made every 4th frame a burst of ~300 queries, 125-200 ms against 20-30 ms between
     /// (measured, shared machine): the burst the paper's randomized spread is there to avoid.
     static constexpr uint32_t kGatherMax = 32;
+    /// Quiet stretches (like odt's quiet frames, docs/pay-only.md): after a run whose tests all
+    /// answered visible, the visible leaves' re-queries that come due wait 4, then 8, then up to
+    /// kQuietMax runs, and the run that ends the wait takes at most kGatherMax of them (the rest
+    /// wait for the next such run). On llvmpipe a frame with 25-35 re-queries cost 4-5x a frame
+    /// without (synthetic:parts:60, nothing occluded, quiet machine: 8-10 ms against 1.8 ms),
+    /// so with re-queries gathered on every 4th run chc++ stayed 1.14x vfc frame by frame.
+    /// Only the re-queries of leaves drawn anyway wait: previously invisible nodes are tested
+    /// every run, so nothing that shows is missed; a leaf that becomes hidden in a quiet stretch
+    /// is drawn for at most kQuietMax runs more. Any occluded answer ends the stretch.
+    static constexpr int64_t kQuietMax = 16;
     /// Issue the v-queue (previously visible leaves due for a re-query) at this many leaves.
     static constexpr size_t kVQueueBatch = 16;
     using Entry = TraversalEntry;  ///< state: inherited (f2b_) / handed down (iq_, groups_)
@@ -259,7 +288,8 @@ private:
             traverse(fr, e);
             return;
         }
-        if (was_visible(n) && next_query_[n] > cur_) {  // visible leaf, re-query not due
+        // Visible leaf whose re-query is not due, or due but deferred by a quiet stretch.
+        if (was_visible(n) && (next_query_[n] > cur_ || requery_budget_ == 0)) {
             traverse(fr, e);
             if (!is_part(s, n)) mark_visible(s, n);
             return;
@@ -276,6 +306,7 @@ private:
         if (was_visible(n)) {
             // Visible leaf, re-query due: to the v-queue; its query goes before the leaf is
             // drawn (drawn, its own depth would pass any query of its box).
+            if (requery_budget_ != std::numeric_limits<uint32_t>::max()) --requery_budget_;
             vq_.push_back(n);
             return;
         }
@@ -361,6 +392,7 @@ private:
         const Scene& s = fr.scene();
         if (q.kind == Kind::Invisible) --invisible_pending_;
         const bool visible = fr.test_visible(q.ticket);
+        if (!visible) ++occluded_run_;
         if (q.kind == Kind::VisibleLeaf) {
             fr.report(q.first, visible, true);
             if (visible) {
@@ -415,6 +447,10 @@ private:
     size_t qhead_ = 0;
     int since_poll_ = 0;
     size_t invisible_pending_ = 0;  ///< issued queries of kind Invisible not handled yet
+    uint32_t occluded_run_ = 0;     ///< answers "occluded" in this run
+    int quiet_runs_ = 0;            ///< runs in a row whose tests found nothing occluded
+    int64_t quiet_until_ = 0;       ///< while quiet: visible leaves' re-queries wait for this run
+    uint32_t requery_budget_ = 0;   ///< re-queries of visible leaves this run may still issue
     /// Leaves gathered on each of the next query runs (slot = run % size, longer than any
     /// interval; a slot is cleared when its run starts: a count only, stale entries of leaves
     /// asked earlier just gather fewer).
