@@ -179,16 +179,20 @@ public:
     }
 
     /// `auto` ran another side the frame before: its drawn parts become last frame's visible
-    /// set (a hint: phase 1 draws them, phase 2 tests the rest), their re-test spread over the
-    /// next 2-4 frames as after a test of our own (without that, every part of a stale set would
-    /// be due at once and phase 1 would draw nothing).
+    /// set (a hint: phase 1 draws them, phase 2 tests the rest). Half of them (by a hash) are
+    /// re-tested in the first frame, the other half in the second: the other side's set holds
+    /// the parts it drew in vain too (odt's and CHC++'s boxes pass more than Hi-Z's octant
+    /// tests), and phase 1 keeps drawing a part until its re-test. With the re-tests spread
+    /// over 2-4 frames as after a test of our own, auto's Hi-Z drew 107-117 parts for 4 frames
+    /// after each switch on picker orbit where the fixed Hi-Z run drew 50-57 (quiet machine).
+    /// All due at once would leave phase 1 nothing to draw and phase 2 an empty pyramid.
     void resume(std::span<const uint32_t> last_drawn) override {
         if (!scene_ || vis_stamp_.size() != scene_->node_count()) return;
         cur_ = ++run_;
         for (const uint32_t p : last_drawn) {
             if (p >= vis_stamp_.size() || !is_part(*scene_, p)) continue;
             mark_visible(*scene_, p);
-            recheck_[p] = cur_ + 1 + int64_t(TemporalCoherence::skip_frames(p, cur_));
+            recheck_[p] = cur_ + 1 + int64_t(TemporalCoherence::spread(p, cur_, 0, 1));
         }
     }
 
