@@ -222,6 +222,7 @@ AutoCullPolicy::AutoCullPolicy(bool with_hiz, bool with_chc) {
     ratio_.fill(-1.0);
     interval_.fill(kMinInterval);
     last_probe_.fill(std::numeric_limits<int64_t>::min() / 2);  // never probed: due at once
+    seen_cost_.fill(-1.0);
 }
 
 AutoCullPolicy::Choice AutoCullPolicy::next(bool can_occlude, bool occludable) const {
@@ -231,6 +232,15 @@ AutoCullPolicy::Choice AutoCullPolicy::next(bool can_occlude, bool occludable) c
     // The gate: nothing in the frustum can be hidden, no occlusion side can pay; the due probes
     // wait until the gate opens (a side never probed stays due).
     if (current_ == Plain && !occludable) return {Plain, false};
+    // kUndercut: a side last seen well under the current side's recent cost is probed now.
+    const double cur = current_cost();
+    int under = -1;
+    for (int k = 0; k < kSides; ++k) {
+        const size_t u = size_t(k);
+        if (k == current_ || !enabled_[u] || seen_cost_[u] <= 0.0 || frames_ - last_probe_[u] < kMinInterval) continue;
+        if (seen_cost_[u] < kUndercut * cur && (under < 0 || seen_cost_[u] < seen_cost_[size_t(under)])) under = k;
+    }
+    if (under >= 0) return {Side(under), true};
     int best = -1;
     for (int k = 0; k < kSides; ++k) {
         if (k == current_ || !enabled_[size_t(k)] || frames_ - last_probe_[size_t(k)] < interval_[size_t(k)]) continue;
@@ -261,6 +271,8 @@ void AutoCullPolicy::change_to(Side k, double cost_ms) {
     const double cur = current_cost();
     const Side old = current_;
     current_ = k;
+    seen_cost_[size_t(old)] = cost_ms > 0.0 ? cur : -1.0;  // left for k (or found nothing)
+    seen_cost_[size_t(k)] = -1.0;
     // Every other side's r is carried over to the new current side: r'(j) = r(j) * cost(old) /
     // cost(new) (both measured on adjacent frames), and the side is next probed after the
     // interval that r' asks for, at least kMinInterval frames after the change (not at once:
@@ -325,6 +337,8 @@ void AutoCullPolicy::learn(Choice c, double cost_ms, bool found_nothing) {
     const size_t k = size_t(c.side);
     const bool cold = last_probe_[k] <= std::numeric_limits<int64_t>::min() / 2;  // never ran before
     last_probe_[k] = frames_;
+    // The probe's cheaper frame (a shared machine only adds time); none when it found nothing.
+    seen_cost_[k] = nothing ? -1.0 : (second_ == int(k) && first_cost_ > 0.0 ? std::min(cost_ms, first_cost_) : cost_ms);
     const double cur = current_cost();
     const double r = cur > 0.0 ? cost_ms / cur : -1.0;
     if (r >= 0.0) ratio_[k] = r;

@@ -123,6 +123,36 @@ TEST(AutoCullPolicy, PicksTheCheapestOfFourSidesAndProbesTheOthersRarely) {
     }
 }
 
+// Picker orbit (quiet machine, 2026-12-17): auto ran CHC++ (5-6 ms) after Hi-Z's probe had cost
+// 7-8 ms; then CHC++'s frames rose to 15-17 ms (its lag where the orbit uncovers many parts) and
+// Hi-Z's grown interval kept it unprobed. A side last seen under kUndercut of the current side's
+// recent cost is probed at once, and auto changes to it.
+TEST(AutoCullPolicy, ASideLastSeenFarCheaperThanTheCurrentSidesRecentFramesIsProbedAtOnce) {
+    AutoCullPolicy p(/*with_hiz=*/true, /*with_chc=*/true);
+    int frame = 0;
+    auto cost_of = [&](Side s) {
+        if (s == Side::Plain) return 250.0;
+        if (s == Side::Occlusion) return 9.0;
+        if (s == Side::Hiz) return 7.5;
+        return frame < 40 ? 5.5 : 16.0;  // CHC++ cheap, then costly
+    };
+    for (; frame < 40; ++frame) {
+        const auto c = p.next(true);
+        p.learn(c, cost_of(c.side), false);
+    }
+    ASSERT_EQ(p.current(), Side::Chc);
+    ASSERT_GT(p.interval(Side::Hiz), 8);  // Hi-Z confirmed against: probed rarely
+    int changed_at = -1;
+    for (; frame < 60 && changed_at < 0; ++frame) {
+        const auto c = p.next(true);
+        p.learn(c, cost_of(c.side), false);
+        if (p.current() == Side::Hiz) changed_at = frame;
+    }
+    // Three costly CHC++ frames lift its median above 7.5 / kUndercut, then a two-frame probe.
+    EXPECT_GE(changed_at, 40);
+    EXPECT_LE(changed_at, 40 + 3 + 2 + 1);
+}
+
 // Bigcity's walk (quiet machine, 2026-12-17): odt ~12 ms, Hi-Z 8-10 ms, but Hi-Z's first frame
 // ever cost 22 ms (its first depth read-back). That frame must not reject Hi-Z.
 TEST(AutoCullPolicy, ASidesFirstFrameEverDoesNotRejectIt) {

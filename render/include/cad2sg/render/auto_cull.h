@@ -124,6 +124,12 @@ public:
     static constexpr int64_t kTrustAfter = 2 * kMinInterval;
     /// ... unless plain's r reaches this: beyond the slow start's 3-15x (picker: vfc 40x odt).
     static constexpr double kSlowStart = 16.0;
+    /// A side whose last seen cost (its probe's cheaper frame, or its own recent frames when auto
+    /// left it) is under this share of the current side's recent cost is probed at once, not
+    /// after its interval (at most every kMinInterval frames): the current side got costlier
+    /// than another already was (picker orbit: the fixed CHC++ run's frames 9-11 cost 14-17 ms
+    /// where Hi-Z's probe had cost 7-8, and Hi-Z's grown interval kept auto on CHC++).
+    static constexpr double kUndercut = 0.6;
 
     struct Choice {
         Side side = Plain;
@@ -173,6 +179,7 @@ private:
     std::array<double, kSides> ratio_{};
     std::array<int, kSides> interval_{};
     std::array<int64_t, kSides> last_probe_{};  ///< frame of the side's last probe (or of leaving it)
+    std::array<double, kSides> seen_cost_{};    ///< ms, see kUndercut; -1 = none (or it found nothing)
     int64_t frames_ = 0;
 };
 
