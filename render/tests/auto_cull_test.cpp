@@ -628,7 +628,7 @@ TEST_F(PayOnlyGl, OdtAndChcStopQueryingWhereNothingIsOccluded) {
     for (const char* spec : {"vfc,odt", "vfc,chc++"}) {
         FrameRunner run(parts, &r, spec);
         int64_t diff = 0, occluded = 0;
-        int quiet_late = 0, zero_max_tests = 0;
+        int quiet_late = 0, zero_max_tests = 0, query_frames = 0;
         const int frames = 40;
         for (int i = 0; i < frames; ++i) {
             FrameContext f = FrameContext::make(parts, cam, w, h);
@@ -639,6 +639,7 @@ TEST_F(PayOnlyGl, OdtAndChcStopQueryingWhereNothingIsOccluded) {
             diff += count_differing_pixels_except_ties(fb.read(), ref.first, ref.last, nullptr);
             occluded += int64_t(st.queries_occluded);
             if (i >= frames / 2) quiet_late += st.gl_queries == 0;
+            query_frames += st.gl_queries > 0;
             zero_max_tests += i > 0 && st.max_tests == 0;
             EXPECT_EQ(st.parts_drawn, ref.stats.parts_drawn) << spec << " frame " << i;  // nothing culled
         }
@@ -649,6 +650,11 @@ TEST_F(PayOnlyGl, OdtAndChcStopQueryingWhereNothingIsOccluded) {
         EXPECT_GE(quiet_late, 15) << spec;
         if (std::string(spec) == "vfc,odt") {
             EXPECT_GE(zero_max_tests, frames - 2) << spec;
+        } else {
+            // chc++'s quiet stretches (chc.cpp, kQuietMax): after all-visible answers the
+            // re-queries wait 4, 8, then 16 runs: frames 0, 4, 12 and 28 query (gathered on
+            // every 4th run instead, 11-12 of the 40 did).
+            EXPECT_LE(query_frames, 6) << spec;
         }
     }
 }
