@@ -14,15 +14,11 @@ An `uptime` file beside a report (NAME.uptime, as occlusion_tables.sh writes) is
 """
 import json
 import os
-import statistics
 import sys
 
 
-def per_frame_ratio(base, run):
-    a = [f["frame_ms"] for f in base["per_frame"]]
-    b = [f["frame_ms"] for f in run["per_frame"]]
-    n = min(len(a), len(b))
-    return statistics.median(a[i] / b[i] for i in range(n)) if n else float("nan")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from auto_vs_best import per_frame_ratio  # noqa: E402  (median over path frames of a / b)
 
 
 def table(path):
@@ -47,7 +43,7 @@ def table(path):
     out.append("| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for r in runs:
         m = r["frame_ms"]["median"]
-        xv = f"{vfc['frame_ms']['median'] / m:.2f} ({per_frame_ratio(vfc, r):.2f})" if vfc else "-"
+        xv = f"{vfc['frame_ms']['median'] / m:.2f} ({per_frame_ratio(vfc['per_frame'], r['per_frame']):.2f})" if vfc else "-"
         xo = f"{m / oracle['frame_ms']['median']:.2f}" if oracle else "-"
         xb = f"{m / box['frame_ms']['median']:.2f}" if box else "-"
         q, qo = r["queries"]["mean"], r["queries_occluded"]["mean"]

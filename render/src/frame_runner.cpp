@@ -102,45 +102,43 @@ Verdict Frame::avoid(uint32_t node) {
     return Verdict::Unknown;
 }
 
-bool Frame::query_obb(uint32_t node, OrientedBox& out) const {
+bool Frame::query_obb(uint32_t node, const Aabb& aabb, OrientedBox& out) const {
     const Scene& s = scene();
-    if (!inflate_query_obb(s.local_bounds[node], s.world[node], ctx_->camera.eye, (*origin_spread_)[node],
+    const glm::dmat4& w = s.world[node];
+    // Axis-aligned frames (most nodes of a CAD assembly): the oriented box is the AABB.
+    if (w[0][1] == 0.0 && w[0][2] == 0.0 && w[1][0] == 0.0 && w[1][2] == 0.0 && w[2][0] == 0.0 && w[2][1] == 0.0)
+        return false;
+    if (!inflate_query_obb(s.local_bounds[node], w, ctx_->camera.eye, (*origin_spread_)[node],
                            ctx_->camera.fov_y_deg, ctx_->height, out))
         return false;
-    const Aabb q = query_box(node);
-    const glm::dvec3 a = q.max - q.min, o = out.local.max - out.local.min;
+    const glm::dvec3 a = aabb.max - aabb.min, o = out.local.max - out.local.min;
     const double obb_volume = o.x * o.y * o.z * std::abs(glm::determinant(glm::dmat3(out.world)));
     return obb_volume < kObbVolumeShare * (a.x * a.y * a.z);
 }
 
 TestTicket Frame::issue_test(uint32_t node) {
     ++stats_->queries;
+    const Aabb q = query_box(node);
     if (test_->supports_oriented()) {
         group_obbs_.resize(1);
-        if (query_obb(node, group_obbs_[0])) return test_->issue_oriented(*this, group_obbs_);
+        if (query_obb(node, q, group_obbs_[0])) return test_->issue_oriented(*this, group_obbs_);
     }
-    return test_->issue(*this, query_box(node));
+    return test_->issue(*this, q);
 }
 
 TestTicket Frame::issue_test_group(std::span<const uint32_t> nodes) {
     ++stats_->queries;
-    if (test_->supports_oriented()) {
-        group_obbs_.clear();
-        bool any = false;
-        for (uint32_t n : nodes) {
-            OrientedBox ob;
-            if (query_obb(n, ob)) {
-                any = true;
-                group_obbs_.push_back(ob);
-            } else {
-                group_obbs_.push_back(OrientedBox{query_box(n), glm::dmat4(1.0)});
-            }
-        }
-        if (any) return test_->issue_oriented(*this, group_obbs_);
-    }
     group_boxes_.clear();
-    for (uint32_t n : nodes) group_boxes_.push_back(query_box(n));
-    return test_->issue_group(*this, group_boxes_);
+    group_obbs_.clear();
+    bool any = false;
+    for (uint32_t n : nodes) {
+        group_boxes_.push_back(query_box(n));
+        if (!test_->supports_oriented()) continue;
+        OrientedBox ob{group_boxes_.back(), glm::dmat4(1.0)};  // the AABB, drawn about its centre
+        any = query_obb(n, group_boxes_.back(), ob) || any;
+        group_obbs_.push_back(ob);
+    }
+    return any ? test_->issue_oriented(*this, group_obbs_) : test_->issue_group(*this, group_boxes_);
 }
 
 bool Frame::test_ready(TestTicket t) { return test_->ready(*this, t); }

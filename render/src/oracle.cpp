@@ -42,7 +42,7 @@ VisibilityOracle::~VisibilityOracle() {
 }
 
 void VisibilityOracle::id_pass(const FrameContext& f, std::span<const uint32_t> candidates,
-                               bool box_queries, Frame* fr) {
+                               const std::function<void()>& while_bound) {
     if (f.width != width_ || f.height != height_)
         throw RenderError(fmt::format("oracle frame {}x{} does not match its target {}x{}", f.width,
                                       f.height, width_, height_));
@@ -60,7 +60,49 @@ void VisibilityOracle::id_pass(const FrameContext& f, std::span<const uint32_t> 
     (void)renderer_.draw_ids(f, candidates);
     queried_.clear();
     tickets_.clear();
-    if (box_queries) {
+    while_bound();
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(prev_draw));
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(prev_read));
+    glViewport(vp[0], vp[1], vp[2], vp[3]);
+}
+
+void VisibilityOracle::new_stamp() {
+    const size_t n = renderer_.scene().node_count();
+    if (seen_stamp_.size() != n) seen_stamp_.assign(n, 0);
+    if (++stamp_ == 0) {
+        std::fill(seen_stamp_.begin(), seen_stamp_.end(), 0u);
+        stamp_ = 1;
+    }
+}
+
+void VisibilityOracle::compute(const FrameContext& f, std::span<const uint32_t> candidates,
+                               std::vector<uint32_t>& visible) {
+    id_pass(f, candidates, [&] {
+        // Transparent parts: visible when a fragment passes the opaque depth (they never write
+        // depth, so they cannot hide each other).
+        for (uint32_t p : candidates)
+            if (renderer_.has_transparency(p)) {
+                queried_.push_back(p);
+                tickets_.push_back(renderer_.query_part(f, p));
+            }
+        pixels_.resize(size_t(width_) * size_t(height_));
+        glPixelStorei(GL_PACK_ALIGNMENT, 4);
+        glReadPixels(0, 0, width_, height_, GL_RED_INTEGER, GL_UNSIGNED_INT, pixels_.data());
+    });
+    new_stamp();
+    const size_t n = seen_stamp_.size();
+    for (uint32_t id : pixels_)
+        if (id != 0 && id - 1 < n) seen_stamp_[id - 1] = stamp_;
+    for (size_t k = 0; k < queried_.size(); ++k)
+        if (renderer_.query_result(tickets_[k]) > 0) seen_stamp_[queried_[k]] = stamp_;
+    for (uint32_t p : candidates)
+        if (seen_stamp_[p] == stamp_) visible.push_back(p);
+}
+
+void VisibilityOracle::compute_box_bound(Frame& fr, std::span<const uint32_t> candidates,
+                                         std::vector<uint32_t>& visible) {
+    const FrameContext& f = fr.context();
+    id_pass(f, candidates, [&] {
         // The box bound: the query box (Frame::query_box, the inflated box every query-based
         // method draws) of every candidate AND of each of its ancestors, against the frame's
         // FINAL opaque depth. A box holds its part, and the query's "nearer or equal" test
@@ -78,62 +120,18 @@ void VisibilityOracle::id_pass(const FrameContext& f, std::span<const uint32_t> 
             }
         std::sort(queried_.begin(), queried_.end());  // pre-order: a parent before its children
         for (uint32_t k : queried_) {
-            if (fr->needs_no_test(k)) {
+            if (fr.needs_no_test(k)) {
                 tickets_.push_back(kNoTicket);
                 continue;
             }
+            const Aabb q = fr.query_box(k);
             OrientedBox ob;  // the box the query methods draw: oriented where that is tighter
-            if (fr->query_obb(k, ob)) {
-                tickets_.push_back(
-                    renderer_.query_oriented_boxes(f, std::span<const OrientedBox>(&ob, 1), QueryKind::SamplesPassed));
-                continue;
-            }
-            const Aabb q = fr->query_box(k);
             tickets_.push_back(
-                renderer_.query_boxes(f, std::span<const Aabb>(&q, 1), QueryKind::SamplesPassed));
+                fr.query_obb(k, q, ob)
+                    ? renderer_.query_oriented_boxes(f, std::span<const OrientedBox>(&ob, 1), QueryKind::SamplesPassed)
+                    : renderer_.query_boxes(f, std::span<const Aabb>(&q, 1), QueryKind::SamplesPassed));
         }
-    } else {
-        // Transparent parts: visible when a fragment passes the opaque depth (they never write
-        // depth, so they cannot hide each other).
-        for (uint32_t p : candidates)
-            if (renderer_.has_transparency(p)) {
-                queried_.push_back(p);
-                tickets_.push_back(renderer_.query_part(f, p));
-            }
-        pixels_.resize(size_t(width_) * size_t(height_));
-        glPixelStorei(GL_PACK_ALIGNMENT, 4);
-        glReadPixels(0, 0, width_, height_, GL_RED_INTEGER, GL_UNSIGNED_INT, pixels_.data());
-    }
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(prev_draw));
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(prev_read));
-    glViewport(vp[0], vp[1], vp[2], vp[3]);
-}
-
-void VisibilityOracle::new_stamp() {
-    const size_t n = renderer_.scene().node_count();
-    if (seen_stamp_.size() != n) seen_stamp_.assign(n, 0);
-    if (++stamp_ == 0) {
-        std::fill(seen_stamp_.begin(), seen_stamp_.end(), 0u);
-        stamp_ = 1;
-    }
-}
-
-void VisibilityOracle::compute(const FrameContext& f, std::span<const uint32_t> candidates,
-                               std::vector<uint32_t>& visible) {
-    id_pass(f, candidates, false, nullptr);
-    new_stamp();
-    const size_t n = seen_stamp_.size();
-    for (uint32_t id : pixels_)
-        if (id != 0 && id - 1 < n) seen_stamp_[id - 1] = stamp_;
-    for (size_t k = 0; k < queried_.size(); ++k)
-        if (renderer_.query_result(tickets_[k]) > 0) seen_stamp_[queried_[k]] = stamp_;
-    for (uint32_t p : candidates)
-        if (seen_stamp_[p] == stamp_) visible.push_back(p);
-}
-
-void VisibilityOracle::compute_box_bound(Frame& fr, std::span<const uint32_t> candidates,
-                                         std::vector<uint32_t>& visible) {
-    id_pass(fr.context(), candidates, true, &fr);
+    });
     // pass = own box passes and the parent's did (queried_ is in pre-order, so a parent's
     // answer is known before its children's); a new stamp marks the passing nodes.
     new_stamp();

@@ -160,19 +160,24 @@ struct SceneRenderer::Impl {
         glPolygonOffset(reversed ? 1.0f : -1.0f, reversed ? 4.0f : -4.0f);
         glUniformMatrix4fv(0, 1, GL_FALSE, glm::value_ptr(glm::mat4(view_rotation(f.camera))));
         glUniformMatrix4fv(1, 1, GL_FALSE, glm::value_ptr(gl_projection(f)));
-        glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+        reset_frame();
     }
-    /// An oriented box: its local corners under the camera-relative world matrix (translation
-    /// minus the eye in double, then float, as model_view does for the parts).
+    /// An oriented box: its corners about its own centre under the camera-relative world
+    /// matrix (the centre carried to the world and the eye subtracted in double, then float,
+    /// as model_view does for the parts), so the floats are of the box's size, not of its
+    /// distance from its frame's origin (a group far from its own origin, or a world AABB as
+    /// {box, identity} in a multiquery). Leaves u_frame set: callers reset it (see box_query).
     void draw_oriented_box(const FrameContext& f, const OrientedBox& b) {
+        const glm::dvec3 c = 0.5 * (b.local.min + b.local.max), half = 0.5 * (b.local.max - b.local.min);
         glm::dmat4 w = b.world;
-        w[3] = glm::dvec4(glm::dvec3(w[3]) - f.camera.eye, 1.0);
+        w[3] = glm::dvec4(glm::dvec3(b.world * glm::dvec4(c, 1.0)) - f.camera.eye, 1.0);
         glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(w)));
-        const glm::vec3 lo(b.local.min), hi(b.local.max);
+        const glm::vec3 lo(-half), hi(half);
         glUniform3f(2, lo.x, lo.y, lo.z);
         glUniform3f(3, hi.x, hi.y, hi.z);
         glDrawElements(GL_TRIANGLES, 36, GL_UNSIGNED_INT, nullptr);
     }
+    void reset_frame() { glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f))); }
     void draw_box(const FrameContext& f, const Aabb& b) {
         const glm::vec3 lo(b.min - f.camera.eye), hi(b.max - f.camera.eye);
         glUniform3f(2, lo.x, lo.y, lo.z);
@@ -441,7 +446,7 @@ QueryTicket SceneRenderer::query_oriented_boxes(const FrameContext& f, std::span
     Impl& im = *impl_;
     return box_query(im, f, kind, settings_.ties_to_last, [&] {
         for (const OrientedBox& b : boxes) im.draw_oriented_box(f, b);
-        glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+        im.reset_frame();
     });
 }
 
@@ -482,14 +487,11 @@ uint64_t SceneRenderer::query_result(QueryTicket t) {
 
 uint64_t SceneRenderer::queries_issued() const { return impl_->queries_used; }
 
-uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const Aabb& box, int x0, int y0, int x1, int y1,
-                                           std::vector<uint8_t>* mask) {
-    return stencil_box_pixels(f, OrientedBox{box, glm::dmat4(1.0)}, x0, y0, x1, y1, mask);
-}
-
-uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const OrientedBox& box, int x0, int y0, int x1,
-                                           int y1, std::vector<uint8_t>* mask) {
-    Impl& im = *impl_;
+namespace {
+/// The stencil test's body around `draw()` (which draws the box in the query-box state).
+template <class Impl, class Draw>
+uint64_t stencil_pixels(Impl& im, const FrameContext& f, int x0, int y0, int x1, int y1, std::vector<uint8_t>* mask,
+                        Draw&& draw) {
     x0 = std::clamp(x0, 0, f.width);
     x1 = std::clamp(x1, 0, f.width);
     y0 = std::clamp(y0, 0, f.height);
@@ -506,12 +508,7 @@ uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const Oriented
     glEnable(GL_STENCIL_TEST);
     glStencilFunc(GL_ALWAYS, 1, 0xff);
     glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);  // set where the box passes the depth test
-    if (box.world == glm::dmat4(1.0)) {
-        im.draw_box(f, box.local);  // a world AABB: exactly the query's drawing
-    } else {
-        im.draw_oriented_box(f, box);
-        glUniformMatrix4fv(4, 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
-    }
+    draw();
     glDisable(GL_STENCIL_TEST);
     im.end_boxes();
     glDisable(GL_SCISSOR_TEST);
@@ -523,6 +520,22 @@ uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const Oriented
     for (uint8_t v : st) n += v != 0;
     if (mask) *mask = std::move(st);
     return n;
+}
+}  // namespace
+
+uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const Aabb& box, int x0, int y0, int x1, int y1,
+                                           std::vector<uint8_t>* mask) {
+    Impl& im = *impl_;
+    return stencil_pixels(im, f, x0, y0, x1, y1, mask, [&] { im.draw_box(f, box); });
+}
+
+uint64_t SceneRenderer::stencil_box_pixels(const FrameContext& f, const OrientedBox& box, int x0, int y0, int x1,
+                                           int y1, std::vector<uint8_t>* mask) {
+    Impl& im = *impl_;
+    return stencil_pixels(im, f, x0, y0, x1, y1, mask, [&] {
+        im.draw_oriented_box(f, box);
+        im.reset_frame();
+    });
 }
 
 void SceneRenderer::read_depth(int x, int y, int w, int h, float* out) {

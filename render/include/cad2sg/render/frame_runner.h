@@ -192,9 +192,10 @@ public:
     /// The query box of `node` (inflated) for this frame's camera.
     [[nodiscard]] Aabb query_box(uint32_t node) const;
     /// The node's own box under its world matrix, inflated (inflate_query_obb), when that has
-    /// under kObbVolumeShare of the volume of query_box (a rotated node); false otherwise
-    /// (axis-aligned nodes keep their world AABB, and their results do not change).
-    [[nodiscard]] bool query_obb(uint32_t node, OrientedBox& out) const;
+    /// under kObbVolumeShare of the volume of `aabb` (the node's query_box; a rotated node);
+    /// false otherwise (axis-aligned nodes keep their world AABB, and their results do not
+    /// change; their test costs no inversion).
+    [[nodiscard]] bool query_obb(uint32_t node, const Aabb& aabb, OrientedBox& out) const;
     static constexpr double kObbVolumeShare = 0.8;
 
 private:

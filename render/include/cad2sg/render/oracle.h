@@ -9,6 +9,7 @@
 /// It is the lower bound of every culling method's frame (`--cull oracle`: draw only that set)
 /// and the reference that says which parts a method drew in vain (wasted) or missed.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <vector>
@@ -47,8 +48,11 @@ class VisibilityOracle {
 
   private:
     static constexpr uint32_t kNoTicket = ~0u;
-    void id_pass(const FrameContext& f, std::span<const uint32_t> candidates, bool box_queries,
-                 Frame* fr);
+    /// Draws `candidates`' ids and depth into the oracle's target, runs `while_bound` with that
+    /// target bound (the queries and read-backs of compute / compute_box_bound), then restores
+    /// the bound framebuffers and the viewport.
+    void id_pass(const FrameContext& f, std::span<const uint32_t> candidates,
+                 const std::function<void()>& while_bound);
     void new_stamp();
 
     SceneRenderer& renderer_;
